@@ -1,0 +1,1 @@
+"""Fleet analysis: move savings x production figures -> kWh, EUR, CO2 per year."""

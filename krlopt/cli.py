@@ -1,0 +1,71 @@
+"""The ``krlopt`` command group: the only place that prints to the user and exits.
+
+Each command lives in ``krlopt/commands/<name>.py`` as a click command named ``command``;
+they are listed here explicitly. Domain errors (:class:`krlopt.errors.KrlError`) become one
+``Error: ...`` line on stderr with exit code 2; batch commands exit 1 themselves when some
+inputs failed and the rest was done.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import click
+
+from . import __version__
+from .commands import diff, fk_ik, fleet, measure, optimize, review, scan, simulate
+from .errors import KrlError
+
+EXIT_OK, EXIT_PARTIAL, EXIT_USAGE = 0, 1, 2
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, prog_name="krlopt")
+def cli() -> None:
+    """Energy-optimal via points for KUKA KRL PTP moves, without costing cycle time.
+
+    Reads KRL programs (.src + .dat, whole controller backups), simulates the flagged PTP
+    moves (';@krlopt' above a motion) with a rigid-body model, adds one optimised via point
+    per move at the same duration and within every limit, and reports the energy saved.
+    """
+
+
+for _command in (
+    scan.command,
+    optimize.command,
+    diff.command,
+    review.command,
+    simulate.command,
+    fk_ik.fk_command,
+    fk_ik.ik_command,
+    fleet.command,
+    measure.command,
+):
+    cli.add_command(_command)
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Console entry point: run the group, turn krlopt's errors into one line and exit 2."""
+    try:
+        cli.main(args=argv, prog_name="krlopt", standalone_mode=False)
+    except click.exceptions.Abort:
+        click.echo("Error: aborted", err=True)
+        sys.exit(EXIT_USAGE)
+    except click.ClickException as exc:
+        exc.show()
+        sys.exit(exc.exit_code)
+    except click.exceptions.Exit as exc:
+        sys.exit(exc.exit_code)
+    except KrlError as exc:
+        click.echo(f"Error: {exc}", err=True)
+        sys.exit(EXIT_USAGE)
+    except KeyboardInterrupt:
+        click.echo("Error: interrupted", err=True)
+        sys.exit(130)
+    except BrokenPipeError:
+        sys.exit(0)
+    sys.exit(EXIT_OK)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()

@@ -1,0 +1,76 @@
+"""Helpers shared by the commands: value parsing, output formats, the error edge."""
+
+from __future__ import annotations
+
+import json
+import math
+from functools import wraps
+
+import click
+
+from ..errors import KrlError
+
+AXIS_KEYS = ("A1", "A2", "A3", "A4", "A5", "A6")
+POSE_KEYS = ("X", "Y", "Z", "A", "B", "C")
+
+
+def parse_aggregate_option(text: str, option: str):
+    """A KRL aggregate from the command line, parsed with the project's own grammar."""
+    from ..krl.values import parse_aggregate
+
+    try:
+        return parse_aggregate(text, source=f"option {option}")
+    except KrlError as exc:
+        raise click.BadParameter(str(exc), param_hint=option) from None
+
+
+def axes_from_option(text: str, option: str) -> list[float]:
+    """``{A1 ..,...,A6 ..}`` -> six floats (degrees); a missing axis is a usage error."""
+    agg = parse_aggregate_option(text, option)
+    missing = [k for k in AXIS_KEYS if agg.number(k) is None]
+    if missing:
+        raise click.BadParameter(f"missing axes {', '.join(missing)} in {text!r}", param_hint=option)
+    values = [agg.number(k) for k in AXIS_KEYS]
+    if not all(math.isfinite(v) for v in values):
+        raise click.BadParameter(f"non-finite axis value in {text!r}", param_hint=option)
+    return values
+
+
+def json_dumps(document) -> str:
+    """One JSON document with plain numbers (NaN/inf become null)."""
+    return json.dumps(_finite(document), indent=2, ensure_ascii=False)
+
+
+def _finite(obj):
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite(v) for v in obj]
+    if hasattr(obj, "tolist"):
+        return _finite(obj.tolist())
+    return obj
+
+
+def krl_errors_as_usage(func):
+    """Turn a KrlError raised by a single-input command into ``Error: ...`` exit 2."""
+
+    @wraps(func)
+    def wrapper(*args, **kwargs):
+        try:
+            return func(*args, **kwargs)
+        except KrlError as exc:
+            raise click.UsageError(str(exc)) from None
+
+    return wrapper
+
+
+format_option = click.option(
+    "--format",
+    "fmt",
+    type=click.Choice(["table", "json"]),
+    default="table",
+    show_default=True,
+    help="Output format on stdout.",
+)

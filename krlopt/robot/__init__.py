@@ -1,0 +1,1 @@
+"""Robot descriptions, kinematics (FK, IK, Status/Turn) and rigid-body dynamics."""
