@@ -1,0 +1,71 @@
+"""Result records of a batch: one per move and one per file (plain data for the reports).
+
+Field names are the command-line contract (``../shared/docs/cli.md``): the JSON keys of
+``krlopt optimize --format json`` and, flattened, the columns of ``--report``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+STATUSES = ("optimized", "unchanged", "skipped", "failed")
+
+REPORT_COLUMNS = [
+    "program", "file", "line", "point", "status", "reason", "duration_s", "energy_model",
+    "energy_initial_j", "energy_optimized_j", "saving_j", "saving_pct",
+    "via_a1", "via_a2", "via_a3", "via_a4", "via_a5", "via_a6",
+    "speed_margin_min_deg_s", "max_tcp_deviation_mm",
+    "optimizer_iterations", "optimizer_evaluations", "optimizer_wall_s",
+]
+
+
+@dataclass
+class MoveResult:
+    program: str
+    file: str
+    line: int
+    point: str | None
+    status: str  # one of STATUSES
+    reason: str = ""
+    duration_s: float | None = None
+    energy_model: str = "dc-bus"
+    energy_initial_j: float | None = None
+    energy_optimized_j: float | None = None
+    saving_j: float | None = None
+    saving_pct: float | None = None
+    via: dict[str, float] | None = None  # {"a1": .., ..., "a6": ..} degrees
+    speed_margin_min_deg_s: float | None = None
+    max_tcp_deviation_mm: float | None = None
+    optimizer: dict | None = None  # {"iterations", "evaluations", "wall_s", ...}
+    start: dict[str, float] | None = None  # axis values of the move's start, degrees
+    end: dict[str, float] | None = None
+    via_name: str | None = None  # "ViaJustOptUp", ... when written
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    def to_row(self) -> dict:
+        """A flat row with :data:`REPORT_COLUMNS` (plus nothing else)."""
+        row = {k: getattr(self, k) for k in REPORT_COLUMNS if hasattr(self, k)}
+        via = self.via or {}
+        for i in range(1, 7):
+            row[f"via_a{i}"] = via.get(f"a{i}")
+        opt = self.optimizer or {}
+        row["optimizer_iterations"] = opt.get("iterations")
+        row["optimizer_evaluations"] = opt.get("evaluations")
+        row["optimizer_wall_s"] = opt.get("wall_s")
+        return {k: row.get(k) for k in REPORT_COLUMNS}
+
+
+@dataclass
+class FileResult:
+    file: str  # path relative to the input root it came from
+    status: str  # "written", "copied", "unchanged", "failed", "dry-run"
+    output: str | None = None
+    moves: int = 0
+    optimized: int = 0
+    error: dict | None = None  # {"file", "line", "column", "message"}
+    warnings: list[str] = field(default_factory=list)
+
+    def to_dict(self) -> dict:
+        return asdict(self)
