@@ -1,9 +1,33 @@
-"""`krlopt diff` (placeholder until its issue lands)."""
+"""`krlopt diff ORIGDIR OUTDIR`: unified diff of every file krlopt changed."""
+
+from __future__ import annotations
+
+from pathlib import Path
 
 import click
 
+from ..report.diff import tree_diff
+from ._common import krl_errors_as_usage
+
 
 @click.command("diff")
-def command() -> None:
-    """Not implemented yet."""
-    raise click.ClickException("krlopt diff is not implemented yet")
+@click.argument("orig", type=click.Path(exists=True, path_type=Path))
+@click.argument("out", type=click.Path(exists=True, path_type=Path))
+@click.option("-U", "--context", default=3, show_default=True, help="Lines of context.")
+@click.option("--stat", is_flag=True, help="Only a summary line per changed file.")
+@krl_errors_as_usage
+def command(orig: Path, out: Path, context: int, stat: bool) -> None:
+    """Unified diff of every changed file between ORIG and OUT (exit 0 also when they differ).
+
+    Lines are compared without their line ends, so a CRLF program diffs as cleanly as an LF
+    one; a file krlopt changed only by added lines shows only '+' lines.
+    """
+    diffs = tree_diff(orig, out, context)
+    for d in diffs:
+        if stat:
+            click.echo(f"{d.status:8} {d.path}  +{d.added_lines} -{d.removed_lines}")
+        elif d.binary:
+            click.echo(f"Binary files a/{d.path} and b/{d.path} differ")
+        else:
+            click.echo(d.diff, nl=False)
+    click.echo(f"{len(diffs)} file(s) differ", err=True)
