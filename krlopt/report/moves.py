@@ -54,7 +54,8 @@ def moves_table(moves: Sequence[MoveResult]) -> str:
     widths = [max(len(r[i]) for r in [header, *rows]) for i in range(len(header) - 1)]
     lines = []
     for row in [header, *rows]:
-        cells = [c.ljust(w) if i in (0, 2, 3) else c.rjust(w) for i, (c, w) in enumerate(zip(row, widths))]
+        pairs = enumerate(zip(row[:-1], widths, strict=True))
+        cells = [c.ljust(w) if i in (0, 2, 3) else c.rjust(w) for i, (c, w) in pairs]
         lines.append("  ".join(cells + [row[-1]]).rstrip())
     return "\n".join(lines)
 
