@@ -1,0 +1,135 @@
+"""Inventory x savings per run -> kWh, EUR and kg CO2 per year, per robot and program.
+
+kWh/year = saving_j_per_run x runs_per_unit x units_per_day x days_per_year x robots
+/ 3.6e6 / efficiency (``docs/cli.md``). The efficiency turns the mechanical energy the model
+saves into electrical energy drawn from the grid (drives, motors), so a smaller efficiency
+means a larger saving at the meter.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from krlopt.errors import KrlError
+
+J_PER_KWH = 3.6e6
+# German industrial electricity, medium voltage, new contracts: VEA Strompreisvergleich H1 2025
+# 17.6-18.3 ct/kWh; BDEW Strompreisanalyse 2024/2025 gives the same range for industry.
+DEFAULT_PRICE_EUR_PER_KWH = 0.18
+# Umweltbundesamt, CO2 emission factor of the German electricity mix 2023: 380 g/kWh.
+DEFAULT_CO2_KG_PER_KWH = 0.38
+DEFAULT_EFFICIENCY = 1.0  # the thesis' own estimate counts mechanical energy as drawn energy
+
+FLEET_COLUMNS = ["robot_id", "program", "robots", "runs_per_unit", "units_per_day", "days_per_year",
+                 "matched", "report_file", "optimized_moves", "saving_j_per_run", "kwh_per_year",
+                 "eur_per_year", "co2_kg_per_year", "note", "line"]
+TOTAL_KEYS = ("kwh_per_year", "eur_per_year", "co2_kg_per_year")
+
+
+@dataclass
+class FleetResult:
+    """Per-row results, their totals and what could not be matched.
+
+    ``rows``: one row per inventory row with :data:`FLEET_COLUMNS`; rows whose program the
+    report does not know have ``matched`` False, NaN in the numeric result columns and the
+    reason in ``note``. ``totals``: sums over the matched rows of :data:`TOTAL_KEYS`.
+    ``warnings``: one sentence each, ``file:line: ...``. ``unknown_programs``: the inventory's
+    program names that were not matched, in inventory order, each once.
+    """
+
+    rows: pd.DataFrame
+    totals: dict[str, float]
+    warnings: list[str] = field(default_factory=list)
+    unknown_programs: list[str] = field(default_factory=list)
+    parameters: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def matched_count(self) -> int:
+        return int(self.rows["matched"].sum())
+
+
+def _norm_path(text: str) -> str:
+    p = text.strip().replace("\\", "/").lower()
+    while p.startswith("./"):
+        p = p[2:]
+    for suffix in (".src", ".dat"):
+        if p.endswith(suffix):
+            p = p[: -len(suffix)]
+    return p.strip("/")
+
+
+def looks_like_path(program: str) -> bool:
+    """An inventory program given as a path (``R1/Program/Kleben.src``) is matched to ``file``."""
+    return "/" in program or "\\" in program or program.lower().endswith((".src", ".dat"))
+
+
+def _candidates(program: str, savings: pd.DataFrame) -> pd.DataFrame:
+    if looks_like_path(program):
+        want = _norm_path(program)
+        files = savings["file"].map(_norm_path)
+        hit = (files == want) | files.map(lambda f: f.endswith("/" + want) or want.endswith("/" + f))
+        exact = files == want
+        return savings[exact] if exact.any() else savings[hit]
+    return savings[savings["program"].str.casefold() == program.casefold()]
+
+
+def fleet_table(inventory: pd.DataFrame, savings: pd.DataFrame, price: float = DEFAULT_PRICE_EUR_PER_KWH,
+                co2: float = DEFAULT_CO2_KG_PER_KWH, efficiency: float = DEFAULT_EFFICIENCY) -> FleetResult:
+    """Join ``inventory`` (:func:`fleet.read_inventory`) with ``savings`` (:func:`fleet.read_savings`).
+
+    ``price`` in EUR/kWh, ``co2`` in kg/kWh, ``efficiency`` in (0, 1]. A program matches the
+    report's ``program`` case-insensitively, or, if it looks like a path, the report's ``file``
+    (exactly, or one a trailing part of the other). A name found in several report files is
+    ambiguous and left unmatched. Unmatched rows are warned about, never counted as 0.
+    Raises :class:`krlopt.errors.KrlError` for a parameter out of range.
+    """
+    if not (math.isfinite(efficiency) and 0 < efficiency <= 1):
+        raise KrlError(f"efficiency must be in (0, 1], got {efficiency}")
+    for name, value in (("price", price), ("co2", co2)):
+        if not (math.isfinite(value) and value >= 0):
+            raise KrlError(f"{name} must be a number >= 0, got {value}")
+    inv_path = inventory.attrs.get("path", "<inventory>")
+    rep_path = savings.attrs.get("path", "<report>")
+    n = len(inventory)
+    saving = np.full(n, np.nan)
+    optimized = np.full(n, np.nan)
+    matched = np.zeros(n, dtype=bool)
+    report_file: list[str | None] = [None] * n
+    notes = [""] * n
+    warnings: list[str] = []
+    unknown: list[str] = []
+    for i, (program, robot, line) in enumerate(zip(inventory["program"], inventory["robot_id"],
+                                                   inventory["line"], strict=True)):
+        hits = _candidates(program, savings)
+        if len(hits) == 1:
+            hit = hits.iloc[0]
+            matched[i], saving[i], optimized[i] = True, hit["saving_j_per_run"], hit["optimized_moves"]
+            report_file[i] = hit["file"]
+            if hit["failed_moves"]:
+                notes[i] = f"{hit['failed_moves']} of {hit['moves']} moves failed in the report"
+            continue
+        if hits.empty:
+            notes[i] = f"not in the report {rep_path}"
+        else:
+            notes[i] = f"ambiguous: in {len(hits)} report files ({', '.join(hits['file'])}); give its path"
+        warnings.append(f"{inv_path}:{line}: program {program} of robot {robot}: {notes[i]}")
+        if program not in unknown:
+            unknown.append(program)
+    factor = (inventory["runs_per_unit"] * inventory["units_per_day"] * inventory["days_per_year"]
+              * inventory["robots"]).to_numpy(dtype=float)
+    kwh = saving * factor / J_PER_KWH / efficiency
+    rows = pd.DataFrame({
+        "robot_id": inventory["robot_id"], "program": inventory["program"], "robots": inventory["robots"],
+        "runs_per_unit": inventory["runs_per_unit"], "units_per_day": inventory["units_per_day"],
+        "days_per_year": inventory["days_per_year"], "matched": matched, "report_file": report_file,
+        "optimized_moves": pd.array(optimized, dtype="Int64") if n else pd.array([], dtype="Int64"),
+        "saving_j_per_run": saving, "kwh_per_year": kwh, "eur_per_year": kwh * price,
+        "co2_kg_per_year": kwh * co2, "note": notes, "line": inventory["line"],
+    }, index=inventory.index)[FLEET_COLUMNS]
+    totals = {key: float(np.nansum(rows[key].to_numpy(dtype=float))) for key in TOTAL_KEYS}
+    return FleetResult(rows, totals, warnings, unknown,
+                       {"price_eur_per_kwh": price, "co2_kg_per_kwh": co2, "efficiency": efficiency})

@@ -1,0 +1,112 @@
+"""A :class:`fleet.compute.FleetResult` as JSON document, text table and CSV file."""
+
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+from pathlib import Path
+
+import pandas as pd
+
+from krlopt.errors import OutputError
+
+from .compute import FleetResult
+
+JSON_ROW_COLUMNS = ["robot_id", "program", "robots", "runs_per_unit", "units_per_day", "days_per_year",
+                    "matched", "report_file", "optimized_moves", "saving_j_per_run", "kwh_per_year",
+                    "eur_per_year", "co2_kg_per_year", "note"]
+
+
+def _plain(value):
+    """numpy / pandas scalars -> int, float, bool, str or None (NaN, NA -> None)."""
+    if value is None or value is pd.NA:
+        return None
+    if hasattr(value, "item"):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def to_document(result: FleetResult) -> dict:
+    """``{"rows": [...], "total": {...}, "warnings": [...], "unknown_programs": [...], "parameters"}``.
+
+    Every number is a plain int or float; unmatched rows have null results.
+    """
+    rows = [{k: _plain(v) for k, v in rec.items()}
+            for rec in result.rows[JSON_ROW_COLUMNS].to_dict("records")]
+    return {
+        "rows": rows,
+        "total": {k: _plain(v) for k, v in result.totals.items()},
+        "warnings": list(result.warnings),
+        "unknown_programs": list(result.unknown_programs),
+        "parameters": dict(result.parameters),
+    }
+
+
+def top_rows(result: FleetResult, top: int | None) -> pd.DataFrame:
+    """The ``top`` matched rows with the largest kWh/year, largest first (all rows if None)."""
+    if top is None:
+        return result.rows
+    matched = result.rows[result.rows["matched"]]
+    return matched.sort_values("kwh_per_year", ascending=False, kind="stable").head(top)
+
+
+def _num(value, digits: int) -> str:
+    value = _plain(value)
+    return "-" if value is None else f"{value:,.{digits}f}"
+
+
+def format_table(result: FleetResult, top: int | None = None) -> str:
+    """A plain-text table, one line per row, then the totals (all rows, or the ``top`` largest)."""
+    rows = top_rows(result, top)
+    head = ["robot_id", "program", "robots", "J/run", "kWh/year", "EUR/year", "kg CO2/year", "note"]
+    body = [[str(r.robot_id), str(r.program), str(r.robots), _num(r.saving_j_per_run, 1),
+             _num(r.kwh_per_year, 2), _num(r.eur_per_year, 2), _num(r.co2_kg_per_year, 1), r.note]
+            for r in rows.itertuples()]
+    t = result.totals
+    matched = result.rows["matched"]
+    robots = int(result.rows.loc[matched, "robots"].sum())
+    total = ["total", f"{int(matched.sum())} of {len(matched)} rows", str(robots), "",
+             _num(t["kwh_per_year"], 2), _num(t["eur_per_year"], 2), _num(t["co2_kg_per_year"], 1), ""]
+    table = [head, *body, total]
+    numeric = {2, 3, 4, 5, 6}
+    widths = [max(len(row[c]) for row in table) for c in range(len(head))]
+
+    def fmt(row):
+        cells = [cell.rjust(w) if c in numeric else cell.ljust(w)
+                 for c, (cell, w) in enumerate(zip(row, widths, strict=True))]
+        return "  ".join(cells).rstrip()
+
+    rule = "  ".join("-" * w for w in widths[:-1]) + "  " + "-" * max(4, widths[-1])
+    return "\n".join([fmt(head), rule, *map(fmt, body), rule, fmt(total)]) + "\n"
+
+
+def write_atomic(path: Path | str, write) -> None:
+    """Call ``write(tmp_path)`` for a temporary file beside ``path``, then replace ``path`` with it."""
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
+    except OSError as exc:
+        raise OutputError(f"{path}: cannot write: {exc.strerror or exc}") from None
+    os.close(fd)
+    try:
+        write(Path(tmp))
+        os.replace(tmp, path)
+    except OSError as exc:
+        raise OutputError(f"{path}: cannot write: {exc.strerror or exc}") from None
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def write_csv(result: FleetResult, path: Path | str) -> None:
+    """The per-robot/program CSV (``,`` separated, UTF-8, empty cells for unmatched results)."""
+    frame = result.rows.drop(columns=["line"])
+
+    def write(tmp: Path) -> None:
+        frame.to_csv(tmp, index=False, na_rep="", lineterminator="\n", encoding="utf-8")
+
+    write_atomic(path, write)

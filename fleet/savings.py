@@ -1,0 +1,66 @@
+"""Energy saved per program run, from a krlopt report CSV (``krlopt optimize --report``).
+
+The report has one row per move with :data:`krlopt.results.REPORT_COLUMNS`; only ``program``,
+``file``, ``status`` and ``saving_j`` are used (unknown columns such as ``dry_run`` are
+ignored). A program's saving per run is the sum of ``saving_j`` over its ``optimized`` moves;
+a program whose moves are all unchanged, skipped or failed is known and saves 0 J.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+
+from krlopt.results import STATUSES
+
+from .table_io import read_table
+
+REQUIRED = ("program", "file", "status", "saving_j")
+SAVINGS_COLUMNS = ["program", "file", "moves", "optimized_moves", "failed_moves", "saving_j_per_run",
+                   "line"]
+
+
+def read_savings(path: Path | str) -> pd.DataFrame:
+    """Read a report CSV and sum it per program file.
+
+    Returns one row per distinct (program, file) with :data:`SAVINGS_COLUMNS`: ``moves`` (rows
+    in the report), ``optimized_moves``, ``failed_moves``, ``saving_j_per_run`` (J, sum over the
+    optimized moves) and ``line``, the line of its first move (header = line 1);
+    ``attrs["path"]`` holds the path. A report with a header and no moves gives an empty frame.
+    Raises :class:`krlopt.errors.KrlDataError` naming file and line for a missing column, an
+    unknown status, or an optimized move whose ``saving_j`` is empty, non-numeric or negative.
+    """
+    table = read_table(path)
+    table.require(REQUIRED)
+    records = []
+    for i, row in enumerate(table.rows):
+        line = table.lines[i]
+        status = row["status"].lower()
+        if status not in STATUSES:
+            raise table.error(f"status {row['status']!r} is not one of {', '.join(STATUSES)}", line)
+        program = row["program"] or Path(row["file"].replace("\\", "/")).stem
+        if not program:
+            raise table.error("program and file are both empty", line)
+        saving = 0.0
+        if status == "optimized":
+            saving = table.number(i, "saving_j")
+            if saving < 0:
+                raise table.error(f"saving_j {row['saving_j']!r} of an optimized move is negative", line)
+        records.append({"program": program, "file": row["file"], "status": status, "saving_j": saving,
+                        "line": line})
+    moves = pd.DataFrame.from_records(records, columns=["program", "file", "status", "saving_j", "line"])
+    moves["key"] = moves["program"].str.casefold()
+    grouped = moves.groupby(["key", "file"], sort=False)
+    frame = pd.DataFrame({
+        "program": grouped["program"].first(),
+        "moves": grouped.size(),
+        "optimized_moves": grouped["status"].agg(lambda s: int((s == "optimized").sum())),
+        "failed_moves": grouped["status"].agg(lambda s: int((s == "failed").sum())),
+        "saving_j_per_run": grouped["saving_j"].sum(),
+        "line": grouped["line"].min(),
+    }).reset_index()
+    frame = frame[SAVINGS_COLUMNS].astype({"moves": int, "optimized_moves": int, "failed_moves": int,
+                                           "saving_j_per_run": float, "line": int})
+    frame.attrs["path"] = str(table.path)
+    return frame
