@@ -1,0 +1,94 @@
+"""The Pinocchio model of a robot description: DH joints, link inertias, payload, flange.
+
+Joint i of the model is a revolute Z joint whose variable is the full DH angle theta_i (rad)
+of T_i = Rz(theta_i) Tz(d_i) Tx(a_i) Rx(alpha_i), i.e. ``radians(desc.controller_to_dh(A))``
+(that mapping already holds the table's theta offsets: theta2 = A2, theta3 = A3 - 90 deg, ...).
+Body i is expressed in joint frame i (DH frame i-1 turned by theta_i), so DH frame i = joint
+frame i * B_i with B_i = Tz(d_i) Tx(a_i) Rx(alpha_i). The ``flange`` frame is KUKA's flange
+(z out of the flange, pose A 0, B 90, C 0 at A = (0,-90,90,0,0,0)); see :data:`FLANGE_ROTATION`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import RobotError
+from .description import InertialSet, RobotDescription
+
+# Flange frame in DH frame 6: KUKA's flange has z out of the flange (= DH z6) and, at
+# A = (0,-90,90,0,0,0), x pointing down and y along base y (pose A 0, B 90, C 0).
+FLANGE_ROTATION = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])  # Rz(90 deg)
+
+
+def _rx(a: float) -> np.ndarray:
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+def _rz(a: float) -> np.ndarray:
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def dh_link_transform(desc: RobotDescription, i: int) -> pin.SE3:
+    """B_i = Tz(d_i) Tx(a_i) Rx(alpha_i): joint frame i -> DH frame i (i = 0..5)."""
+    return pin.SE3(_rx(np.radians(desc.alpha_deg[i])), np.array([desc.a_m[i], 0.0, desc.d_m[i]]))
+
+
+def joint_placements(desc: RobotDescription) -> list[pin.SE3]:
+    """Placement of joint i in the frame of joint i-1 (joint 1: in the base), 6 entries."""
+    return [pin.SE3.Identity()] + [dh_link_transform(desc, i) for i in range(5)]
+
+
+def kinematic_model(desc: RobotDescription) -> pin.Model:
+    """Massless chain with the ``flange`` frame; for placing inertias."""
+    model = pin.Model()
+    parent = 0
+    for i, placement in enumerate(joint_placements(desc)):
+        parent = model.addJoint(parent, pin.JointModelRZ(), placement, f"joint_{i + 1}")
+    flange = dh_link_transform(desc, 5) * pin.SE3(FLANGE_ROTATION, np.zeros(3))
+    model.addFrame(pin.Frame("flange", parent, 0, flange, pin.FrameType.OP_FRAME))
+    return model
+
+
+def joint_frames(model: pin.Model, theta_rad) -> list[pin.SE3]:
+    """Base-frame poses of joint frames 1..6 at DH angles ``theta_rad`` (6,)."""
+    data = model.createData()
+    pin.forwardKinematics(model, data, np.asarray(theta_rad, dtype=float))
+    return [data.oMi[j] for j in range(1, 7)]
+
+
+def link_inertias(desc: RobotDescription, inertia: InertialSet) -> list[pin.Inertia]:
+    """The inertial set as pin.Inertia in each joint frame (6 entries)."""
+    if inertia.frame == "base-at-pose":
+        if inertia.pose_deg is None:
+            raise RobotError(f"{desc.name}: inertial set {inertia.name!r} needs pose_deg")
+        theta = np.radians(desc.controller_to_dh(inertia.pose_deg))
+        frames = joint_frames(kinematic_model(desc), theta)
+    elif inertia.frame == "link":
+        frames = [dh_link_transform(desc, i).inverse() for i in range(6)]  # DH frame i given
+    else:
+        raise RobotError(f"{desc.name}: inertial set {inertia.name!r}: unknown frame {inertia.frame!r}")
+    out = []
+    for i, oMi in enumerate(frames):
+        xx, xy, xz, yy, yz, zz = inertia.inertia_kgm2[i]
+        given = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+        rot = oMi.rotation
+        com = oMi.actInv(inertia.com_mm[i] / 1000.0)
+        out.append(pin.Inertia(float(inertia.mass_kg[i]), com, rot.T @ given @ rot))
+    return out
+
+
+def build_model(
+    desc: RobotDescription, inertia: InertialSet, payload: pin.Inertia | None = None
+) -> pin.Model:
+    """Pinocchio model with link inertias and, optionally, a payload given in the flange frame."""
+    model = kinematic_model(desc)
+    for j, inert in enumerate(link_inertias(desc, inertia), start=1):
+        model.appendBodyToJoint(j, inert, pin.SE3.Identity())
+    if payload is not None:
+        flange = model.frames[model.getFrameId("flange")].placement
+        model.appendBodyToJoint(6, payload, flange)
+    model.gravity = pin.Motion(np.array([0.0, 0.0, -9.81]), np.zeros(3))
+    return model
