@@ -1,9 +1,77 @@
-"""`krlopt optimize` (placeholder until its issue lands)."""
+"""`krlopt optimize PATH... -o OUTDIR`: add optimised via points to a whole tree of programs."""
+
+from __future__ import annotations
+
+from pathlib import Path
 
 import click
 
+from ..batch import run_batch
+from ..motion.energy import ENERGY_MODELS
+from ..pipeline import Settings
+from ..report.moves import batch_document, moves_table
+from ._common import json_dumps
+
 
 @click.command("optimize")
-def command() -> None:
-    """Not implemented yet."""
-    raise click.ClickException("krlopt optimize is not implemented yet")
+@click.argument("paths", nargs=-1, required=True, type=click.Path(path_type=Path))
+@click.option("-o", "--output", "outdir", type=click.Path(path_type=Path),
+              help="Output folder: the input tree mirrored, with via points inserted. "
+                   "Required unless --dry-run.")
+@click.option("--all-ptp", is_flag=True, help="Every PTP move with a known start, not only flagged ones "
+                                              "(potential analysis).")
+@click.option("--robot", default=None, metavar="NAME|FILE",
+              help="Built-in robot name or a robot description .toml [default: kr210-r2700-2].")
+@click.option("--inertia", default=None, metavar="SET", help="Inertial data set of the robot (cad, urdf).")
+@click.option("--model", type=click.Choice(["rigid", "thesis2023"]), default="rigid", show_default=True,
+              help="Dynamics model; thesis2023 reproduces the thesis' flawed model, for validation only.")
+@click.option("--energy", "energy_model", type=click.Choice(ENERGY_MODELS), default="dc-bus",
+              show_default=True, help="Energy model the optimiser minimises.")
+@click.option("--config", "config_path", type=click.Path(path_type=Path), default=None,
+              help="$config.dat with TOOL_DATA/BASE_DATA/LOAD_DATA [default: found in the backup tree].")
+@click.option("--no-compensation", is_flag=True, help="Ignore the axis-2 weight compensation.")
+@click.option("--max-deviation", type=click.FloatRange(min=0, min_open=True), default=None, metavar="MM",
+              help="Reject via points whose TCP path deviates more than MM from the original path.")
+@click.option("--update", is_flag=True, help="Re-optimise via points krlopt wrote before, in place.")
+@click.option("--jobs", "n_jobs", type=click.IntRange(min=1), default=None,
+              help="Worker processes [default: all cores].")
+@click.option("--scheduler", default=None, metavar="ADDRESS",
+              help="Run on a Dask distributed cluster (e.g. tcp://host:8786).")
+@click.option("--report", "report_path", type=click.Path(path_type=Path), default=None,
+              help="Write the per-move potential CSV here.")
+@click.option("--dry-run", is_flag=True, help="Compute and report, write no programs.")
+@click.option("--format", "fmt", type=click.Choice(["table", "json"]), default="table", show_default=True)
+@click.option("--progress/--no-progress", default=True, help="Progress bar on stderr for long batches.")
+def command(paths, outdir, all_ptp, robot, inertia, model, energy_model, config_path, no_compensation,
+            max_deviation, update, n_jobs, scheduler, report_path, dry_run, fmt, progress) -> None:
+    """Insert an optimised via point before every flagged PTP move (or every PTP with --all-ptp).
+
+    PATH may be program files or whole controller backup trees. The output folder mirrors the
+    input (one input folder: its contents; several: one subfolder each); every file without a
+    change is copied byte for byte, the inputs are never written. Exit 0 when everything was
+    done, 1 when some files or moves failed (they are listed), 2 when nothing could be done.
+    """
+    if outdir is None and not dry_run:
+        raise click.UsageError("give -o OUTDIR (or --dry-run to only compute and report)")
+    settings = Settings(robot=robot, inertia=inertia, model=model, energy_model=energy_model,
+                        all_ptp=all_ptp, dry_run=dry_run, update=update,
+                        compensation=not no_compensation, max_deviation_mm=max_deviation)
+    batch = run_batch(list(paths), outdir, settings, config=config_path, n_jobs=n_jobs,
+                      scheduler=scheduler, report_path=report_path, progress=progress)
+    if fmt == "json":
+        click.echo(json_dumps(batch_document(batch.moves, batch.files, batch.summary)))
+    else:
+        if batch.moves:
+            click.echo(moves_table(batch.moves))
+        s = batch.summary
+        click.echo(
+            f"{s['moves']} move(s): {s['optimized']} optimized, {s['unchanged']} unchanged, "
+            f"{s['skipped']} skipped, {s['failed']} failed; saving {s['saving_j']:.1f} J "
+            f"({s['saving_pct']:.1f} %) in {s['files']} file(s)"
+        )
+    for error in batch.errors:
+        click.echo(f"Error: {error}", err=True)
+    for warning in batch.warnings:
+        click.echo(f"Warning: {warning}", err=True)
+    if batch.exit_code:
+        raise click.exceptions.Exit(batch.exit_code)

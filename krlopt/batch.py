@@ -1,0 +1,186 @@
+"""A batch run over files and controller backup trees: plan, process, write, report.
+
+The input trees are only read. The output folder mirrors them: with one input folder its
+contents go directly into OUTDIR, with several each goes into OUTDIR/<folder name>, a single
+file goes into OUTDIR/<file name>. Changed programs are written through a temp file and an
+atomic rename; every other file is copied byte for byte.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .errors import KrlError, OutputError
+from .execute import run_jobs
+from .pipeline import ProgramJob, Settings
+from .report.moves import ranked, report_csv, summary_of
+from .results import FileResult, MoveResult
+
+PROGRAM_SUFFIXES = {".src", ".dat", ".sub"}
+CONFIG_NAME = "$config.dat"
+
+
+@dataclass
+class InputFile:
+    path: Path  # absolute
+    rel: str  # output-relative path (forward slashes)
+
+
+@dataclass
+class Batch:
+    moves: list[MoveResult] = field(default_factory=list)
+    files: list[FileResult] = field(default_factory=list)
+    errors: list[str] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
+    summary: dict = field(default_factory=dict)
+    exit_code: int = 0
+
+
+def _inside(child: Path, parent: Path) -> bool:
+    try:
+        child.relative_to(parent)
+        return True
+    except ValueError:
+        return False
+
+
+def collect_inputs(paths: list[Path], warnings: list[str]) -> list[InputFile]:
+    """Every regular file below the inputs, with its mirrored relative path; links not followed."""
+    roots = [Path(p) for p in paths]
+    missing = [str(p) for p in roots if not p.exists() and not p.is_symlink()]
+    if missing:
+        raise OutputError(f"no such file or folder: {', '.join(missing)}")
+    names = [p.resolve().name for p in roots]
+    if len(roots) > 1 and len(set(names)) != len(names):
+        raise OutputError("several inputs share a name; their mirrored outputs would collide: "
+                          + ", ".join(map(str, roots)))
+    files: list[InputFile] = []
+    for root in roots:
+        prefix = "" if len(roots) == 1 else root.resolve().name + "/"
+        if root.is_symlink():
+            warnings.append(f"{root}: symbolic link, not followed")
+            continue
+        if root.is_file():
+            files.append(InputFile(root.resolve(), prefix + root.name if prefix else root.name))
+            continue
+        base = root.resolve()
+        for dirpath, dirnames, filenames in os.walk(base, followlinks=False):
+            here = Path(dirpath)
+            for d in sorted(dirnames):
+                if (here / d).is_symlink():
+                    warnings.append(f"{here / d}: symbolic link to a folder, not followed")
+            dirnames[:] = sorted(d for d in dirnames if not (here / d).is_symlink())
+            for name in sorted(filenames):
+                path = here / name
+                if path.is_symlink():
+                    warnings.append(f"{path}: symbolic link, not followed")
+                    continue
+                files.append(InputFile(path, prefix + path.relative_to(base).as_posix()))
+    return files
+
+
+def _config_for(src: Path, roots: list[Path], override: Path | None) -> Path | None:
+    """The $config.dat of a program: --config, else the nearest one up the backup tree."""
+    if override is not None:
+        return override
+    here = src.parent
+    stops = {r.resolve() if r.is_dir() else r.resolve().parent for r in roots}
+    while True:
+        for candidate in (here / CONFIG_NAME, here / "System" / CONFIG_NAME, here / "SYSTEM" / CONFIG_NAME):
+            if candidate.is_file():
+                return candidate
+        if here in stops or here.parent == here:
+            return None
+        here = here.parent
+
+
+def program_jobs(files: list[InputFile], roots: list[Path], config: Path | None) -> list[ProgramJob]:
+    """Pair .src with .dat (same folder, same stem, any case); .sub files stand alone."""
+    by_key: dict[tuple[Path, str], dict[str, InputFile]] = {}
+    for f in files:
+        suffix = f.path.suffix.lower()
+        if suffix in PROGRAM_SUFFIXES and f.path.name.lower() != CONFIG_NAME:
+            by_key.setdefault((f.path.parent, f.path.stem.lower()), {})[suffix] = f
+    jobs = []
+    for (_, _), parts in sorted(by_key.items(), key=lambda kv: (str(kv[0][0]), kv[0][1])):
+        src = parts.get(".src") or parts.get(".sub")
+        dat = parts.get(".dat")
+        if src is None:
+            continue  # a .dat without .src: data only, copied
+        jobs.append(ProgramJob(
+            name=src.path.stem, src=src.path, dat=dat.path if dat else None,
+            src_rel=src.rel, dat_rel=dat.rel if dat else None,
+            config=_config_for(src.path, roots, config),
+        ))
+    return jobs
+
+
+def check_output(outdir: Path, paths: list[Path]) -> Path:
+    """Refuse an output folder inside an input (or an input inside it) or one we cannot write."""
+    out = outdir.resolve()
+    for p in paths:
+        root = Path(p).resolve()
+        root_dir = root if root.is_dir() else root.parent
+        if root.is_dir() and (_inside(out, root_dir) or _inside(root_dir, out)):
+            raise OutputError(f"output folder {outdir} must not be inside the input {p} (or hold it)")
+        if root.is_file() and out == root_dir:
+            raise OutputError(f"output folder {outdir} is the folder of the input {p}")
+    if out.exists() and not out.is_dir():
+        raise OutputError(f"output {outdir} exists and is not a folder")
+    probe = out
+    while not probe.exists():
+        probe = probe.parent
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise OutputError(f"output folder {outdir} is not writable")
+    return out
+
+
+def run_batch(paths, outdir, settings: Settings, config=None, n_jobs=None, scheduler=None,
+              report_path=None, progress=True) -> Batch:
+    """Plan, process and write a whole batch; krlopt errors about the batch itself are raised."""
+    from .emit.write import copy_file_atomic, write_atomic
+
+    batch = Batch()
+    paths = [Path(p) for p in paths]
+    out = None if settings.dry_run or outdir is None else check_output(Path(outdir), paths)
+    if report_path is not None:
+        report = Path(report_path).resolve()
+        if any(Path(p).is_dir() and _inside(report, Path(p).resolve()) for p in paths):
+            raise OutputError(f"--report {report_path} must not be inside an input folder")
+    if config is not None and not Path(config).is_file():
+        raise OutputError(f"--config {config}: no such file")
+    files = collect_inputs(paths, batch.warnings)
+    if not files:
+        raise KrlError("no files found in " + ", ".join(map(str, paths)) + " (empty folder?)")
+    jobs = program_jobs(files, paths, Path(config) if config else None)
+    if not jobs:
+        batch.warnings.append("no KRL programs (.src/.sub) found")
+    outcomes = run_jobs(jobs, settings, n_jobs=n_jobs, scheduler=scheduler, progress=progress)
+    outputs: dict[str, bytes] = {}
+    for outcome in outcomes:
+        batch.moves.extend(outcome.moves)
+        batch.files.extend(outcome.files)
+        outputs.update(outcome.outputs)
+    for f in batch.files:
+        if f.error:
+            e = f.error
+            where = ":".join(str(x) for x in (e.get("file"), e.get("line"), e.get("column")) if x)
+            batch.errors.append(f"{where}: {e.get('message')}")
+    if out is not None:
+        for f in files:
+            target = out / f.rel
+            if f.rel in outputs:
+                write_atomic(target, outputs[f.rel])
+            else:
+                copy_file_atomic(f.path, target)
+        for fr in batch.files:
+            fr.output = str(out / fr.file) if fr.file else None
+    batch.summary = summary_of(batch.moves, batch.files)
+    if report_path is not None:
+        write_atomic(Path(report_path), report_csv(ranked(batch.moves) if settings.all_ptp else batch.moves))
+    failed = batch.summary["failed"] + batch.summary["files_failed"]
+    done = len(batch.files) - batch.summary["files_failed"]
+    batch.exit_code = 0 if not failed else (1 if done > 0 or batch.summary["optimized"] else 2)
+    return batch

@@ -1,0 +1,131 @@
+"""Put a move into joint space: the axis values of its start and end points.
+
+Axis points (E6AXIS, AXIS, literal ``{A1 ..}``) are taken as they are; Cartesian points
+(E6POS, POS, FRAME) go through inverse kinematics with the point's Status/Turn and the tool
+and base of the motion (FDAT ``TOOL_NO``/``BASE_NO`` looked up in ``$config.dat``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import KrlDataError, KrlError
+from .krl.model import Aggregate, ControllerConfig, Declaration, Frame, Load, Motion, Program
+from .robot.description import RobotDescription
+
+AXIS_TYPES = {"E6AXIS", "AXIS"}
+CARTESIAN_TYPES = {"E6POS", "POS", "FRAME"}
+AXIS_KEYS = tuple(f"A{i}" for i in range(1, 7))
+
+
+@dataclass
+class PointContext:
+    """What it takes to resolve a Cartesian point: tool, base (None: flange, robot base)."""
+
+    tool_no: int | None = None
+    base_no: int | None = None
+    tool: Frame | None = None
+    base: Frame | None = None
+    load: Load | None = None
+
+
+@dataclass
+class JointPoint:
+    """A point's axis values [deg] and where they came from."""
+
+    axes: np.ndarray  # (6,)
+    name: str | None
+    source: str  # "axis" or "ik"
+
+
+def _where(program: Program, decl: Declaration | None, motion: Motion | None):
+    if decl is not None:
+        path = program.dat.source.path if program.dat and decl in program.dat.declarations else (
+            program.src.path if program.src else None)
+        return path, decl.span.line, decl.span.column
+    if motion is not None and program.src is not None:
+        return program.src.path, motion.statement.line, motion.statement.column
+    return None, None, None
+
+
+def _finite(value, what: str, where) -> float:
+    if value is None or isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise KrlDataError(f"{what} is missing or not a number", *where)
+    value = float(value)
+    if not math.isfinite(value) or abs(value) > 1e6:
+        raise KrlDataError(f"{what} = {value!r} is not a usable number", *where)
+    return value
+
+
+def axes_of(agg: Aggregate, name: str, where) -> np.ndarray:
+    """Six axis values from an axis aggregate; a missing or absurd axis is an error."""
+    return np.array([_finite(agg.get(k), f"{name}: axis {k}", where) for k in AXIS_KEYS])
+
+
+def motion_context(program: Program, motion: Motion, config: ControllerConfig | None) -> PointContext:
+    """Tool/base/load numbers of a motion: its FDAT, else the inline form's Tool[n]/Base[n]."""
+    ctx = PointContext()
+    fdat = program.find_point(motion.fdat) if motion.fdat else None
+    if fdat is None and motion.target and motion.target.upper().startswith("X"):
+        fdat = program.find_point("F" + motion.target[1:])
+    if fdat is not None and isinstance(fdat.value, Aggregate):
+        tool_no, base_no = fdat.value.number("TOOL_NO"), fdat.value.number("BASE_NO")
+        ctx.tool_no = None if tool_no is None else int(tool_no)
+        ctx.base_no = None if base_no is None else int(base_no)
+    if config is not None:
+        if ctx.tool_no:
+            ctx.tool = config.tools.get(ctx.tool_no)
+            ctx.load = config.loads.get(ctx.tool_no)
+        if ctx.base_no:
+            ctx.base = config.bases.get(ctx.base_no)
+    return ctx
+
+
+def resolve_point(
+    desc: RobotDescription,
+    program: Program,
+    name: str | None,
+    literal: Aggregate | None,
+    ctx: PointContext,
+    near: np.ndarray | None = None,
+    motion: Motion | None = None,
+) -> JointPoint:
+    """Axis values of a named or literal point (IK for Cartesian ones); raises KrlError."""
+    from .robot.kinematics import Pose, inverse
+
+    decl = program.find_point(name) if name else None
+    where = _where(program, decl, motion)
+    if literal is not None:
+        agg, type_name = literal, (literal.type_name or "").upper()
+        if not type_name:
+            type_name = "E6AXIS" if agg.get("A1") is not None else "E6POS"
+    elif decl is None:
+        raise KrlDataError(f"point {name} is not declared in the .dat or .src", *where)
+    elif not isinstance(decl.value, Aggregate):
+        raise KrlDataError(f"point {name} has no value (declared without an initialiser)", *where)
+    else:
+        agg, type_name = decl.value, decl.type_name.upper()
+    label = name or "literal target"
+    if type_name in AXIS_TYPES:
+        axes = axes_of(agg, label, where)
+        desc.check_axes(axes, f"{label}")
+        return JointPoint(axes, name, "axis")
+    if type_name not in CARTESIAN_TYPES:
+        raise KrlDataError(f"point {label} is of type {type_name}, not an axis or Cartesian point", *where)
+    xyzabc = [_finite(agg.get(k), f"{label}: {k}", where) for k in "XYZABC"]
+    s, t = agg.number("S"), agg.number("T")
+    if ctx.tool_no and ctx.tool is None:
+        raise KrlDataError(f"{label}: TOOL_DATA[{ctx.tool_no}] is not in $config.dat "
+                           "(give --config or put $config.dat in the backup tree)", *where)
+    if ctx.base_no and ctx.base is None:
+        raise KrlDataError(f"{label}: BASE_DATA[{ctx.base_no}] is not in $config.dat "
+                           "(give --config or put $config.dat in the backup tree)", *where)
+    pose = Pose(*xyzabc, s=None if s is None else int(s), t=None if t is None else int(t))
+    try:
+        axes = inverse(desc, pose, tool=ctx.tool, base=ctx.base, s=pose.s, t=pose.t, near=near)
+    except KrlError as exc:
+        raise KrlDataError(f"{label}: {exc}", *where) from None
+    return JointPoint(np.asarray(axes, dtype=float), name, "ik")

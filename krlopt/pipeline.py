@@ -1,0 +1,316 @@
+"""One program file in, one result record out; never raises.
+
+``process_program`` reads a program (.src + .dat), selects its moves (flagged, or every PTP
+with ``all_ptp``), puts each into joint space, optimises a via point, checks it for safety
+and plans the insertion into the original bytes. It returns the new file bytes instead of
+writing them, so worker processes and Dask workers can run it and the client writes.
+"""
+
+from __future__ import annotations
+
+import math
+import traceback
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .errors import KrlError, LocatedError
+from .jointspace import motion_context, resolve_point
+from .results import FileResult, MoveResult
+
+SAVING_THRESHOLD_J = 0.5  # below this a via point is not worth writing
+AXES = tuple(f"a{i}" for i in range(1, 7))
+
+
+@dataclass(frozen=True)
+class Settings:
+    """Everything a batch run is configured with (picklable, shared by all files)."""
+
+    robot: str | None = None
+    inertia: str | None = None
+    model: str = "rigid"
+    energy_model: str = "dc-bus"
+    all_ptp: bool = False
+    dry_run: bool = False
+    update: bool = False
+    compensation: bool = True
+    max_deviation_mm: float | None = None
+    step_s: float = 0.004
+    min_saving_j: float = SAVING_THRESHOLD_J
+
+
+@dataclass
+class ProgramJob:
+    """One program to process: its files and where its outputs go (relative paths)."""
+
+    name: str
+    src: Path | None
+    dat: Path | None
+    src_rel: str | None
+    dat_rel: str | None
+    config: Path | None = None
+
+
+@dataclass
+class ProgramOutcome:
+    """What ``process_program`` hands back: records and the bytes of changed files."""
+
+    moves: list[MoveResult] = field(default_factory=list)
+    files: list[FileResult] = field(default_factory=list)
+    outputs: dict[str, bytes] = field(default_factory=dict)  # relative output path -> bytes
+
+
+def _axes_dict(values) -> dict[str, float]:
+    return {k: round(float(v), 6) for k, v in zip(AXES, values, strict=True)}
+
+
+def _error_dict(exc: BaseException, default_file: str | None) -> dict:
+    if isinstance(exc, LocatedError):
+        d = exc.to_dict()
+        d["file"] = d["file"] or default_file
+        return d
+    return {"file": default_file, "line": None, "column": None, "message": str(exc)}
+
+
+def _load_config(path: Path | None):
+    if path is None:
+        return None
+    from .krl import load_config
+
+    return load_config(path)
+
+
+def selected_motions(program, all_ptp: bool):
+    """The motions to work on: flagged ones, or with ``all_ptp`` every PTP as well."""
+    chosen = []
+    for motion in program.motions:
+        flag = motion.flag
+        if flag is not None and str(flag.options.get("skip", "false")).lower() in ("", "true", "1", "yes"):
+            continue
+        if flag is not None or (all_ptp and motion.is_ptp):
+            chosen.append(motion)
+    return chosen
+
+
+def _move_record(program, job: ProgramJob, motion, settings: Settings) -> MoveResult:
+    return MoveResult(
+        program=program.name,
+        file=job.src_rel or "",
+        line=motion.line,
+        point=motion.target or (None if motion.target_literal is None else "literal"),
+        status="skipped",
+        energy_model=settings.energy_model,
+    )
+
+
+def _why_not_optimisable(motion) -> str | None:
+    if motion.kind != "PTP":
+        return f"{motion.kind} move: only PTP moves get a via point"
+    if motion.start is None or not motion.start.known:
+        reason = motion.start.reason if motion.start is not None else "unknown"
+        return f"start not known ({reason})"
+    return None
+
+
+def _optimise_move(program, job, motion, config, settings: Settings, record: MoveResult, existing):
+    """Fill ``record`` for one motion; returns the via axis values to write (or None)."""
+    from .motion.duration import estimate_duration
+    from .motion.simulate import simulate
+    from .optimize import optimize_via
+    from .robot.description import load_robot
+    from .robot.dynamics import build_dynamics
+
+    desc = load_robot(settings.robot)
+    ctx_end = motion_context(program, motion, config)
+    start_name = motion.start.point
+    start_ctx = ctx_end
+    prev = _previous_motion(program, motion)
+    if prev is not None:
+        start_ctx = motion_context(program, prev, config)
+    start = resolve_point(desc, program, start_name, motion.start.literal, start_ctx, motion=motion)
+    end = resolve_point(desc, program, motion.target, motion.target_literal, ctx_end,
+                        near=start.axes, motion=motion)
+    record.start, record.end = _axes_dict(start.axes), _axes_dict(end.axes)
+    vel = motion.vel_percent if motion.vel_percent else 100.0
+    flag_opts = motion.flag.options if motion.flag is not None else {}
+    duration = float(flag_opts["duration"]) if "duration" in flag_opts else None
+    if duration is None:
+        duration = estimate_duration(desc, start.axes, end.axes, vel_percent=vel)
+    record.duration_s = round(duration, 6)
+    max_dev = float(flag_opts.get("max_deviation", settings.max_deviation_mm or 0)) or None
+    dyn = build_dynamics(settings.robot, inertia=settings.inertia, payload=ctx_end.load,
+                         compensation=settings.compensation, model=settings.model)
+    if np.allclose(start.axes, end.axes, atol=1e-6):
+        record.status, record.reason = "unchanged", "start and end coincide: nothing to optimise"
+        return None
+    if existing is not None and not settings.update:
+        via = np.asarray(existing.axes, dtype=float)
+        before = simulate(dyn, start.axes, end.axes, None, duration, settings.step_s,
+                          settings.energy_model, vel, tool=ctx_end.tool)
+        after = simulate(dyn, start.axes, end.axes, via, duration, settings.step_s,
+                         settings.energy_model, vel, tool=ctx_end.tool)
+        record.status = "unchanged"
+        record.reason = f"via point {existing.name} already written by krlopt (use --update to re-optimise)"
+        record.via, record.via_name = _axes_dict(via), existing.name
+        _fill_energies(record, before.energy_j, after.energy_j)
+        record.speed_margin_min_deg_s = round(after.speed_margin_min_deg_s, 3)
+        return None
+    result = optimize_via(dyn, start.axes, end.axes, duration=duration, step=settings.step_s,
+                          energy_model=settings.energy_model, vel_percent=vel, tool=ctx_end.tool,
+                          max_deviation_mm=max_dev)
+    record.optimizer = {
+        "iterations": int(result.iterations),
+        "evaluations": int(result.evaluations),
+        "wall_s": round(float(result.wall_s), 4),
+        "status": str(getattr(result.status, "value", result.status)),
+    }
+    _fill_energies(record, result.energy_initial_j, result.energy_optimized_j)
+    record.speed_margin_min_deg_s = _round(result.speed_margin_min_deg_s, 3)
+    record.max_tcp_deviation_mm = _round(result.max_tcp_deviation_mm, 2)
+    via = np.asarray(result.via_deg, dtype=float)
+    record.via = _axes_dict(via)
+    problem = _unsafe(desc, result, via, max_dev)
+    if problem:
+        record.status, record.reason, record.via = "skipped", problem, None
+        record.energy_optimized_j, record.saving_j, record.saving_pct = record.energy_initial_j, 0.0, 0.0
+        return None
+    if not record.saving_j or record.saving_j < settings.min_saving_j:
+        record.status = "unchanged"
+        record.reason = f"no saving above {settings.min_saving_j} J: the original path is kept"
+        return None
+    record.status = "optimized"
+    return via
+
+
+def _round(value, digits):
+    return None if value is None or not math.isfinite(float(value)) else round(float(value), digits)
+
+
+def _fill_energies(record: MoveResult, before: float, after: float) -> None:
+    record.energy_initial_j = round(float(before), 3)
+    record.energy_optimized_j = round(float(after), 3)
+    record.saving_j = round(float(before) - float(after), 3)
+    record.saving_pct = round(100.0 * record.saving_j / before, 3) if before > 0 else 0.0
+
+
+def _unsafe(desc, result, via, max_dev) -> str | None:
+    """Why a via point must not be written (None when it is safe)."""
+    if not np.all(np.isfinite(via)):
+        return "optimiser returned a non-finite via point"
+    try:
+        desc.check_axes(via, "via point")
+    except KrlError as exc:
+        return str(exc)
+    for name in ("speed_margin_min_deg_s", "torque_margin_min_nm", "acc_margin_min_deg_s2"):
+        margin = getattr(result, name, None)
+        if margin is not None and margin < -1e-6:
+            return f"via point violates a limit ({name} = {margin:.3f})"
+    dev = getattr(result, "max_tcp_deviation_mm", None)
+    if max_dev is not None and dev is not None and dev > max_dev + 1e-6:
+        return f"TCP deviation {dev:.1f} mm beyond --max-deviation {max_dev:g} mm"
+    return None
+
+
+def _previous_motion(program, motion):
+    routine_motions = [m for r in program.routines for m in r.motions if m.routine == motion.routine]
+    idx = next((i for i, m in enumerate(routine_motions) if m is motion), 0)
+    return routine_motions[idx - 1] if idx > 0 else None
+
+
+def process_program(job: ProgramJob, settings: Settings) -> ProgramOutcome:
+    """Process one program; every failure becomes a record, nothing is raised."""
+    outcome = ProgramOutcome()
+    main_rel = job.src_rel or job.dat_rel
+    try:
+        from .krl import parse_program
+
+        program = parse_program(job.src, job.dat) if job.src else None
+    except KrlError as exc:
+        outcome.files.append(FileResult(main_rel, "failed", error=_error_dict(exc, main_rel)))
+        return outcome
+    except Exception as exc:  # a bug: report it as a failure of this file, go on with others
+        outcome.files.append(FileResult(main_rel, "failed", error=_error_dict(
+            RuntimeError(f"internal error: {exc!r}\n{traceback.format_exc(limit=3)}"), main_rel)))
+        return outcome
+    if program is None:
+        return outcome
+    try:
+        config = _load_config(job.config)
+    except KrlError as exc:
+        config = None
+        config_error = str(exc)
+    else:
+        config_error = None
+    to_write = []
+    for motion in selected_motions(program, settings.all_ptp):
+        record = _move_record(program, job, motion, settings)
+        outcome.moves.append(record)
+        reason = _why_not_optimisable(motion)
+        if reason:
+            record.status = "failed" if motion.flag is not None and motion.kind != "PTP" else "skipped"
+            record.reason = reason
+            if motion.flag is not None and motion.kind == "PTP":
+                record.status = "skipped"
+            continue
+        try:
+            from .emit import existing_via
+
+            existing = existing_via(program, motion)
+            via = _optimise_move(program, job, motion, config, settings, record, existing)
+        except KrlError as exc:
+            record.status, record.reason = "failed", str(exc).splitlines()[0]
+            if config_error:
+                record.reason += f" ($config.dat: {config_error})"
+            continue
+        except Exception as exc:  # pragma: no cover - a bug, reported not raised
+            record.status, record.reason = "failed", f"internal error: {exc!r}"
+            continue
+        if via is not None:
+            to_write.append((motion, record, via, existing))
+    _plan_writes(program, job, settings, to_write, outcome)
+    return outcome
+
+
+def _plan_writes(program, job, settings, to_write, outcome: ProgramOutcome) -> None:
+    """Plan the insertions of one program; a failed plan leaves its files unchanged."""
+    main_rel = job.src_rel or job.dat_rel
+    optimized = [r for _, r, _, _ in to_write]
+    result = FileResult(main_rel, "unchanged", moves=len(outcome.moves), optimized=len(optimized))
+    outcome.files.append(result)
+    if not to_write:
+        return
+    if settings.dry_run:
+        result.status = "dry-run"
+        return
+    from .emit import plan_via_points, update_via_point
+
+    try:
+        updates = [(m, r, v, e) for m, r, v, e in to_write if e is not None]
+        inserts = [(m, r, v, e) for m, r, v, e in to_write if e is None]
+        if updates:
+            edit = None
+            for _motion, record, via, existing in updates:
+                edit = update_via_point(program, existing, via)
+                record.via_name = existing.name
+            src_bytes, dat_bytes = program.src.raw, edit.dat_bytes
+        else:
+            src_bytes, dat_bytes = program.src.raw, program.dat.source.raw if program.dat else None
+        if inserts:
+            edit = plan_via_points(program, [(m, v) for m, _, v, _ in inserts])
+            for (_, record, _, _), name, rounded in zip(inserts, edit.via_names, edit.via_values,
+                                                          strict=True):
+                record.via_name = name
+                record.via = _axes_dict(rounded)
+            src_bytes, dat_bytes = edit.src_bytes, edit.dat_bytes
+    except KrlError as exc:
+        for record in optimized:
+            record.status, record.reason = "failed", f"not written: {str(exc).splitlines()[0]}"
+            record.via = None
+        result.status, result.error = "failed", _error_dict(exc, main_rel)
+        return
+    if src_bytes != program.src.raw:
+        outcome.outputs[job.src_rel] = src_bytes
+    if job.dat_rel and dat_bytes is not None and dat_bytes != program.dat.source.raw:
+        outcome.outputs[job.dat_rel] = dat_bytes
+    result.status = "written"
