@@ -1,9 +1,138 @@
-"""`krlopt measure` (placeholder until its issue lands)."""
+"""`krlopt measure`: energy of moves recorded on the robot, optionally beside the model."""
+
+from __future__ import annotations
 
 import click
 
+from ..errors import KrlError
+from ._common import axes_from_option, format_option, json_dumps
+
+
+class _Failure(click.ClickException):
+    """One ``Error: ...`` line, exit 2 (bad input, or nothing could be done)."""
+
+    exit_code = 2
+
 
 @click.command("measure")
-def command() -> None:
-    """Not implemented yet."""
-    raise click.ClickException("krlopt measure is not implemented yet")
+@click.argument("log", type=click.Path(dir_okay=False, path_type=str))
+@format_option
+@click.option("--plot", type=click.Path(dir_okay=False, path_type=str), metavar="FILE.png",
+              help="Write a PNG of the measured summed power (and the simulated one with --compare).")
+@click.option("--threshold", "threshold_w", type=click.FloatRange(min=0, min_open=True), default=50.0,
+              show_default=True, metavar="W",
+              help="A move is where the summed |power| of the axes rises above this.")
+@click.option("--release", "release_w", type=click.FloatRange(min=0), default=None, metavar="W",
+              help="Level down to which a move is widened [default: 5x the noise floor at rest, "
+                   "at least 1 % of --threshold].")
+@click.option("--min-duration", type=click.FloatRange(min=0), default=0.1, show_default=True,
+              metavar="S", help="Shorter moves are dropped as noise.")
+@click.option("--merge-gap", type=click.FloatRange(min=0), default=0.1, show_default=True, metavar="S",
+              help="Moves separated by less than this are joined.")
+@click.option("--cutoff", "cutoff_hz", type=click.FloatRange(min=0, min_open=True), default=10.0,
+              show_default=True, metavar="HZ",
+              help="Butterworth low-pass corner for speeds and accelerations.")
+@click.option("--order", type=click.IntRange(1, 8), default=4, show_default=True,
+              help="Butterworth filter order (run forwards and backwards: zero phase).")
+@click.option("--torque-tag", default="Torque", show_default=True, metavar="NAME",
+              help="RSI element holding the gear torques as attributes A1..A6.")
+@click.option("--angle-tag", default="AIPos", show_default=True, metavar="NAME",
+              help="RSI element holding the axis angles as attributes A1..A6.")
+@click.option("--strict", is_flag=True,
+              help="An unreadable RSI line is an error (default: skipped, counted, warned).")
+@click.option("--compare", nargs=2, metavar="START END", default=None,
+              help="Simulate START -> END (KRL axis aggregates, degrees) with the model and show it "
+                   "beside the matching measured move.")
+@click.option("--duration", type=click.FloatRange(min=0, min_open=True), default=None, metavar="S",
+              help="With --compare: simulated duration, and the move matched is the one whose "
+                   "duration is closest [default: the move whose start/end angles are closest, "
+                   "simulated with its measured duration].")
+@click.option("--move", "move_number", type=click.IntRange(min=1), default=None, metavar="N",
+              help="With --compare: compare with move N (1-based).")
+@click.option("--robot", default=None, metavar="NAME|FILE",
+              help="Built-in robot name or a robot description .toml [default: kr210-r2700-2].")
+@click.option("--model", type=click.Choice(["rigid", "thesis2023"]), default="rigid", show_default=True,
+              help="Dynamics model for --compare.")
+@click.option("--no-compensation", is_flag=True, help="With --compare: simulate without weight compensation.")
+def command(log, fmt, plot, threshold_w, release_w, min_duration, merge_gap, cutoff_hz, order, torque_tag,
+            angle_tag, strict, compare, duration, move_number, robot, model, no_compensation) -> None:
+    """Energy of the moves recorded on the robot, per energy model.
+
+    LOG is a CSV with columns time_s, a1..a6 (deg) and tau1..tau6 (gear-output torque, Nm),
+    ',' or ';' separated, or a log of KUKA RSI XML telegrams, one <Rob> element per line
+    (angles in <AIPos A1=.. ..>, torques in <Torque A1=.. ..> or --torque-tag, time from
+    <IPOC> in ms). Speeds come from the difference quotient, filtered by a zero-phase
+    Butterworth low pass (--cutoff, --order); power P = tau * speed per axis; moves are where
+    the summed |power| exceeds --threshold. Energies: dc-bus, per-axis and regen (J).
+
+    With --compare START END the model simulates that move and its figures are shown beside
+    the matched measured move, with the error in % ((simulated - measured) / measured).
+    """
+    if (duration is not None or move_number is not None) and compare is None:
+        raise click.UsageError("--duration and --move need --compare START END")
+    start = end = None
+    if compare is not None:
+        start = axes_from_option(compare[0], "--compare START")
+        end = axes_from_option(compare[1], "--compare END")
+    try:
+        document, text, warnings = _run(log, plot, threshold_w, release_w, min_duration, merge_gap,
+                                        cutoff_hz, order, torque_tag, angle_tag, strict, start, end,
+                                        duration, move_number, robot, model, not no_compensation)
+    except KrlError as exc:
+        raise _Failure(str(exc)) from None
+    for warning in warnings:
+        click.echo(f"Warning: {warning}", err=True)
+    click.echo(json_dumps(document) if fmt == "json" else text)
+
+
+def _run(log, plot, threshold_w, release_w, min_duration, merge_gap, cutoff_hz, order, torque_tag,
+         angle_tag, strict, start, end, duration, move_number, robot, model, compensation):
+    from ..measure.compare import compare as compare_move
+    from ..measure.measure import measure
+    from ..measure.plot import plot_measurement
+    from ..measure.read import read_trace
+    from ..measure.segment import Segmentation
+    from ..robot.dynamics import build_dynamics
+
+    trace = read_trace(log, torque_tag=torque_tag, angle_tag=angle_tag, strict=strict)
+    settings = Segmentation(threshold_w=threshold_w, release_w=release_w, min_duration_s=min_duration,
+                            merge_gap_s=merge_gap)
+    result = measure(trace, settings, cutoff_hz=cutoff_hz, order=order)
+    document = result.to_dict()
+    comparison = None
+    if start is not None:
+        dyn = build_dynamics(robot, compensation=compensation, model=model)
+        comparison = compare_move(result, start, end, duration=duration, number=move_number, dynamics=dyn)
+        document["compare"] = comparison.to_dict()
+    if plot:
+        plot_measurement(result, plot, comparison)
+    return document, _table(document), result.warnings
+
+
+def _fmt(value, spec=".1f") -> str:
+    return "-" if value is None else format(value, spec)
+
+
+def _table(doc: dict) -> str:
+    lines = [f"{doc['file']}: {doc['samples']} samples every {doc['step_s'] * 1e3:.3g} ms, "
+             f"{len(doc['moves'])} move(s) above {doc['threshold_w']:g} W"]
+    lines.append(f"{'move':>4} {'start_s':>8} {'end_s':>8} {'dur_s':>6} {'dc-bus_J':>9} {'per-axis_J':>10} "
+                 f"{'regen_J':>9} {'peak_W':>8}")
+    for m in doc["moves"]:
+        e = m["energy_j"]
+        lines.append(f"{m['move']:>4} {m['start_s']:>8.3f} {m['end_s']:>8.3f} {m['duration_s']:>6.3f} "
+                     f"{e['dc-bus']:>9.1f} {e['per-axis']:>10.1f} {e['regen']:>9.1f} "
+                     f"{m['peak_power_w']:>8.0f}")
+    cmp = doc.get("compare")
+    if cmp:
+        lines.append("")
+        lines.append(f"compare with move {cmp['move']} (matched by {cmp['matched_by']}; measured "
+                     f"{cmp['measured_duration_s']:.3f} s, simulated {cmp['simulated_duration_s']:.3f} s, "
+                     f"ends differ by up to {cmp['pose_error_deg']:.2f} deg)")
+        lines.append(f"{'model':>9} {'measured_J':>11} {'simulated_J':>12} {'error_%':>8}")
+        for model, measured in cmp["measured_j"].items():
+            lines.append(f"{model:>9} {measured:>11.1f} {cmp['simulated_j'][model]:>12.1f} "
+                         f"{_fmt(cmp['error_pct'][model], '+.1f'):>8}")
+        lines.append(f"{'peak W':>9} {cmp['measured_peak_power_w']:>11.0f} "
+                     f"{cmp['simulated_peak_power_w']:>12.0f}")
+    return "\n".join(lines)

@@ -1,0 +1,90 @@
+"""A measured move beside the model's simulation of the same move (thesis ch. 4 and 6)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import KrlDataError
+from ..motion.energy import ENERGY_MODELS
+from .measure import MeasuredMove, Measurement
+
+
+@dataclass
+class Comparison:
+    """The matched measured move, the simulation and the relative error per energy model.
+
+    ``error_pct[model]`` = (simulated - measured) / |measured| * 100 (None when measured is 0);
+    ``matched_by`` says how the move was chosen (``number``, ``duration`` or ``pose``).
+    """
+
+    move: MeasuredMove
+    simulation: object  # krlopt.motion.simulate.Simulation
+    matched_by: str
+    error_pct: dict[str, float | None]
+
+    def to_dict(self) -> dict:
+        sim = self.simulation
+        return {
+            "move": self.move.number,
+            "matched_by": self.matched_by,
+            "start_deg": [float(v) for v in sim.start_deg],
+            "end_deg": [float(v) for v in sim.end_deg],
+            "measured_duration_s": self.move.duration_s,
+            "simulated_duration_s": float(sim.duration_s),
+            "measured_j": dict(self.move.energy_j),
+            "simulated_j": {k: float(v) for k, v in sim.energies.items()},
+            "error_pct": dict(self.error_pct),
+            "measured_peak_power_w": self.move.peak_power_w,
+            "simulated_peak_power_w": float(sim.power.sum(axis=1).max()),
+            "pose_error_deg": float(pose_distance(self.move, sim.start_deg, sim.end_deg)),
+        }
+
+
+def pose_distance(move: MeasuredMove, start_deg, end_deg) -> float:
+    """Largest axis difference [deg] between a move's measured ends and given start/end."""
+    return float(max(np.abs(move.start_deg - start_deg).max(), np.abs(move.end_deg - end_deg).max()))
+
+
+def pick_move(measurement: Measurement, start_deg, end_deg, number: int | None = None,
+              duration: float | None = None) -> tuple[MeasuredMove, str]:
+    """The move to compare: ``number`` (1-based) if given, else the one whose duration is
+    closest to ``duration`` if given, else the one whose measured start and end angles are
+    closest to ``start_deg``/``end_deg``. Returns the move and how it was chosen."""
+    moves = measurement.moves
+    if not moves:
+        raise KrlDataError("no move found in the trace to compare with", measurement.path)
+    if number is not None:
+        if not 1 <= number <= len(moves):
+            raise KrlDataError(f"move {number} asked for, the trace has {len(moves)} move(s)",
+                               measurement.path)
+        return moves[number - 1], "number"
+    if duration is not None:
+        return min(moves, key=lambda m: abs(m.duration_s - duration)), "duration"
+    start, end = np.asarray(start_deg, float), np.asarray(end_deg, float)
+    return min(moves, key=lambda m: pose_distance(m, start, end)), "pose"
+
+
+def compare(measurement: Measurement, start_deg, end_deg, *, duration: float | None = None,
+            number: int | None = None, dynamics=None) -> Comparison:
+    """Simulate start -> end (midpoint via, i.e. the plain PTP move) and set it beside the move.
+
+    The simulation runs for ``duration`` [s] or, without it, for the matched move's measured
+    duration, on the trace's own sample step; ``dynamics`` defaults to ``build_dynamics()``.
+    """
+    from ..motion.simulate import simulate
+    from ..robot.dynamics import build_dynamics
+
+    start, end = np.asarray(start_deg, float), np.asarray(end_deg, float)
+    move, how = pick_move(measurement, start, end, number, duration)
+    sim_duration = duration if duration is not None else move.duration_s
+    if not sim_duration > 0:
+        raise KrlDataError(f"move {move.number} has no duration to simulate", measurement.path)
+    sim = simulate(dynamics or build_dynamics(), start, end, via_deg=None, duration=sim_duration,
+                   step=min(measurement.signals.dt, sim_duration))
+    errors = {}
+    for model in ENERGY_MODELS:
+        measured = move.energy_j[model]
+        errors[model] = None if measured == 0 else (sim.energies[model] - measured) / abs(measured) * 100.0
+    return Comparison(move, sim, how, errors)
