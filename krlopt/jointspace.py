@@ -8,6 +8,7 @@ and base of the motion (FDAT ``TOOL_NO``/``BASE_NO`` looked up in ``$config.dat`
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 
 import numpy as np
@@ -65,9 +66,34 @@ def axes_of(agg: Aggregate, name: str, where) -> np.ndarray:
     return np.array([_finite(agg.get(k), f"{name}: axis {k}", where) for k in AXIS_KEYS])
 
 
+_ASSIGNMENT = re.compile(r"^\s*\$(TOOL|BASE|LOAD)\s*=\s*(TOOL|BASE|LOAD)_DATA\s*\[\s*(\d+)\s*\]",
+                         re.IGNORECASE | re.MULTILINE)
+
+
+def _assigned_frames(program: Program, motion: Motion) -> dict[str, int]:
+    """``$TOOL = TOOL_DATA[n]`` (and BASE, LOAD) set earlier in the motion's routine.
+
+    Hand-written code selects tool, base and load by assignment instead of an FDAT; the last
+    assignment before the motion (comments stripped) is the one in force.
+    """
+    if program.src is None:
+        return {}
+    routine = next((r for r in program.routines if r.name == motion.routine), None)
+    begin = routine.span.start if routine is not None else 0
+    code = "\n".join(line.split(";", 1)[0] for line in
+                     program.src.text[begin:motion.block.start].splitlines())
+    found: dict[str, int] = {}
+    for match in _ASSIGNMENT.finditer(code):
+        if match.group(1).upper() == match.group(2).upper():
+            found[match.group(1).upper()] = int(match.group(3))
+    return found
+
+
 def motion_context(program: Program, motion: Motion, config: ControllerConfig | None) -> PointContext:
-    """Tool/base/load numbers of a motion: its FDAT, else the inline form's Tool[n]/Base[n]."""
+    """Tool/base/load numbers of a motion: its FDAT (as the pendant's inline forms set them,
+    with the load of the tool's number), else ``$TOOL/$BASE/$LOAD`` assignments before it."""
     ctx = PointContext()
+    load_no = None
     fdat = program.find_point(motion.fdat) if motion.fdat else None
     if fdat is None and motion.target and motion.target.upper().startswith("X"):
         fdat = program.find_point("F" + motion.target[1:])
@@ -75,10 +101,16 @@ def motion_context(program: Program, motion: Motion, config: ControllerConfig | 
         tool_no, base_no = fdat.value.number("TOOL_NO"), fdat.value.number("BASE_NO")
         ctx.tool_no = None if tool_no is None else int(tool_no)
         ctx.base_no = None if base_no is None else int(base_no)
+        load_no = ctx.tool_no
+    else:
+        assigned = _assigned_frames(program, motion)
+        ctx.tool_no, ctx.base_no = assigned.get("TOOL"), assigned.get("BASE")
+        load_no = assigned.get("LOAD", ctx.tool_no)
     if config is not None:
         if ctx.tool_no:
             ctx.tool = config.tools.get(ctx.tool_no)
-            ctx.load = config.loads.get(ctx.tool_no)
+        if load_no:
+            ctx.load = config.loads.get(load_no)
         if ctx.base_no:
             ctx.base = config.bases.get(ctx.base_no)
     return ctx
