@@ -13,7 +13,7 @@ import numpy as np
 
 from .duration import estimate_duration
 from .energy import DEFAULT_ENERGY_MODEL, all_energies, energy, per_axis_breakdown
-from .trajectory import DEFAULT_STEP_S, midpoint, trajectory
+from .trajectory import DEFAULT_STEP_S, basis, midpoint, trajectory
 
 
 @dataclass
@@ -37,6 +37,7 @@ class Simulation:
     speed_margin_min_deg_s: float  # min over axes of limit x VEL % - peak speed
     duration_s: float
     step_s: float
+    energy_dt_s: float  # dt of the energy sums: t_e / N (see trajectory.Basis.energy_dt)
     start_deg: np.ndarray  # (6,)
     via_deg: np.ndarray  # (6,)
     end_deg: np.ndarray  # (6,)
@@ -92,6 +93,7 @@ def simulate(
     if duration is None:
         duration = estimate_duration(desc, start, end, vel_percent=vel_percent)
     traj = trajectory(start, end, via, duration, step)
+    dt = basis(traj.duration, traj.step).energy_dt
     qd_rad = np.deg2rad(traj.qd)
     tau = np.asarray(dyn.torques(np.deg2rad(traj.q), qd_rad, np.deg2rad(traj.qdd)), dtype=float)
     power = tau * qd_rad
@@ -105,9 +107,9 @@ def simulate(
         tau=tau,
         power=power,
         energy_model=energy_model,
-        energy_j=energy(power, traj.step, energy_model),
-        energies=all_energies(power, traj.step),
-        energy_per_axis_j=per_axis_breakdown(power, traj.step),
+        energy_j=energy(power, dt, energy_model),
+        energies=all_energies(power, dt),
+        energy_per_axis_j=per_axis_breakdown(power, dt),
         peak_speed_deg_s=peak_speed,
         peak_acc_deg_s2=np.abs(traj.qdd).max(axis=0),
         peak_torque_nm=np.abs(tau).max(axis=0),
@@ -115,6 +117,7 @@ def simulate(
         speed_margin_min_deg_s=float((limit - peak_speed).min()),
         duration_s=float(traj.duration),
         step_s=float(traj.step),
+        energy_dt_s=dt,
         start_deg=start,
         via_deg=via,
         end_deg=end,

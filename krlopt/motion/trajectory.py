@@ -61,7 +61,7 @@ class Basis:
 
     t: np.ndarray  # (N,) [s]
     duration: float  # [s]
-    step: float  # [s], the dt of the energy sums
+    step: float  # [s], the sample spacing
     pos: np.ndarray  # (N, 3)
     vel: np.ndarray  # (N, 3) [1/s]
     acc: np.ndarray  # (N, 3) [1/s^2]
@@ -69,6 +69,15 @@ class Basis:
     @property
     def samples(self) -> int:
         return len(self.t)
+
+    @property
+    def energy_dt(self) -> float:
+        """The dt [s] of the energy sums E = sum_k P(t_k) dt: t_e / N, i.e. E = t_e * mean(P).
+
+        This is the thesis' convention (its figures and domain.md's reference figures follow
+        it); it is N/(N-1) below the trapezoid integral, 0.33 % at 301 samples.
+        """
+        return self.duration / len(self.t)
 
 
 @lru_cache(maxsize=64)

@@ -39,7 +39,7 @@ class Evaluation:
     qdd: np.ndarray  # (N, 6) [rad/s^2]
     tau: np.ndarray  # (N, 6) [Nm]
     power: np.ndarray  # (N, 6) [W]
-    derivs: tuple | None = None  # (dtau_dq, dtau_dqd, dtau_dqdd), each (N, 6, 6)
+    jac: np.ndarray | None = None  # (N, 6, 6) [Nm/deg]: [k, i, j] = d tau_ki / d via_j
 
 
 def _interval(const, slope, limit):
@@ -84,7 +84,7 @@ class ViaProblem:
         self.end = np.asarray(end_deg, dtype=float)
         self.mid = midpoint(self.start, self.end)
         self.basis = b = basis(float(duration), float(step))
-        self.dt = b.step
+        self.dt = b.energy_dt
         self.energy_model = energy_model
         self.smoothing_w = float(smoothing_w)
         self.speed_limit = desc.speed_deg_s * vel_percent / 100.0  # (6,) deg/s
@@ -129,10 +129,25 @@ class ViaProblem:
             if len(self._cache) >= 8:
                 self._cache.pop(next(iter(self._cache)))
             self._cache[key] = ev
-        if derivatives and ev.derivs is None:
-            ev.derivs = tuple(np.asarray(d, dtype=float) for d in self.dyn.derivatives(ev.q, ev.qd, ev.qdd))
+        if derivatives and ev.jac is None:
+            ev.jac = self._torque_jacobian(ev)
             self.evaluations += 1
         return ev
+
+    def _torque_jacobian(self, ev: Evaluation) -> np.ndarray:
+        """d tau / d via (N, 6, 6) [Nm/deg]. Axis j of the via moves (q, qd, qdd)_j along
+        the via basis, so this is six directional derivatives: ``dyn.jvp`` when the model
+        has it (a third of the work), else contracted from ``dyn.derivatives``."""
+        b = self.basis
+        if hasattr(self.dyn, "jvp"):
+            eye = np.eye(6)[:, None, :] * DEG  # (6 directions, 1, 6 axes)
+            d = self.dyn.jvp(ev.q, ev.qd, ev.qdd, eye * b.pos[None, :, 1:2], eye * b.vel[None, :, 1:2],
+                             eye * b.acc[None, :, 1:2])  # (6 directions, N, 6 axes)
+            return np.asarray(d, dtype=float).transpose(1, 2, 0)
+        dq, dqd, dqdd = (np.asarray(x, dtype=float) for x in self.dyn.derivatives(ev.q, ev.qd, ev.qdd))
+        return DEG * (
+            dq * b.pos[:, 1, None, None] + dqd * b.vel[:, 1, None, None] + dqdd * b.acc[:, 1, None, None]
+        )
 
     def energy(self, via_deg) -> float:
         """Exact energy [J] of the chosen model at ``via_deg``."""
@@ -160,25 +175,14 @@ class ViaProblem:
         """d objective / d via (6,) [J/deg], exact through the polynomial and dyn.derivatives."""
         ev = self.evaluate(via_deg, derivatives=True)
         _, w = self._weights(ev.power)
-        b = self.basis
-        dq, dqd, dqdd = ev.derivs
-        u = w * ev.qd  # (N, 6): dE/dtau_ki / dt
-        g = (
-            np.einsum("ki,kij->kj", u, dq) * b.pos[:, 1:2]
-            + np.einsum("ki,kij->kj", u, dqd) * b.vel[:, 1:2]
-            + np.einsum("ki,kij->kj", u, dqdd) * b.acc[:, 1:2]
-        ).sum(axis=0)
-        g += (w * ev.tau * b.vel[:, 1:2]).sum(axis=0)
-        return g * DEG * self.dt
+        # dP_ki/dv_j = dtau_ki/dv_j * qd_ki + tau_ki * dqd_ki/dv_j (the latter only for i = j)
+        g = np.einsum("ki,kij->j", w * ev.qd, ev.jac)
+        g += (w * ev.tau * self.basis.vel[:, 1:2]).sum(axis=0) * DEG
+        return g * self.dt
 
     def torque_jacobian_raw(self, via_deg) -> np.ndarray:
         """d tau / d via (N, 6, 6) [Nm/deg]: [k, i, j] = d tau_ki / d via_j."""
-        ev = self.evaluate(via_deg, derivatives=True)
-        b = self.basis
-        dq, dqd, dqdd = ev.derivs
-        return DEG * (
-            dq * b.pos[:, 1, None, None] + dqd * b.vel[:, 1, None, None] + dqdd * b.acc[:, 1, None, None]
-        )
+        return self.evaluate(via_deg, derivatives=True).jac
 
     # ------------------------------------------------------------------ constraints
     def torque_constraint(self, via_deg) -> np.ndarray:

@@ -77,7 +77,7 @@ def optimize_via(
     adjust: str | None = None,
     starts: int = 3,
     maxiter: int = 100,
-    ftol: float = 1e-10,
+    ftol: float = 1e-8,
     smoothing_w: float = 1.0,
     deviation: bool = True,
 ) -> OptimizationResult:
@@ -133,10 +133,12 @@ def optimize_via(
     free = upper - lower > 1e-9
     template = np.clip(mid, lower, upper)
     scale = 1.0 / max(abs(e0), 1.0)
+    # SLSQP works on x in [0, 1] per free axis (via = lower + x * width): unit scaling.
+    lo_f, width = lower[free], (upper - lower)[free]
 
     def full(x):
         v = template.copy()
-        v[free] = np.clip(x, lower[free], upper[free])
+        v[free] = lo_f + np.clip(x, 0.0, 1.0) * width
         return v
 
     def ok(via):
@@ -149,7 +151,7 @@ def optimize_via(
         constraints.append({
             "type": "ineq",
             "fun": lambda x: prob.torque_constraint(full(x)),
-            "jac": lambda x: prob.torque_constraint_jacobian(full(x))[:, free],
+            "jac": lambda x: prob.torque_constraint_jacobian(full(x))[:, free] * width,
         })
     if max_deviation_mm is not None:
         limit2 = float(max_deviation_mm) ** 2
@@ -157,20 +159,20 @@ def optimize_via(
         def dev_fun(x):
             return 1.0 - dev.distances(full(x)) ** 2 / limit2
 
-        def dev_jac(x, h=1e-4):
+        def dev_jac(x, h=1e-6):
             base = dev_fun(x)
             cols = []
             for j in range(len(x)):
                 xh = np.array(x, dtype=float)
-                xh[j] += h if xh[j] + h <= upper[free][j] else -h
+                xh[j] += h if xh[j] + h <= 1.0 else -h
                 cols.append((dev_fun(xh) - base) / (xh[j] - x[j]))
             return np.column_stack(cols)
 
         constraints.append({"type": "ineq", "fun": dev_fun, "jac": dev_jac})
 
-    x_starts = [template[free]]
+    x_starts = [(template[free] - lo_f) / np.where(free, upper - lower, 1.0)[free]]
     for frac in START_FRACTIONS[: max(starts, 1) - 1]:
-        x_starts.append((lower + np.asarray(frac) * (upper - lower))[free])
+        x_starts.append(np.asarray(frac, dtype=float)[free])
 
     best_via, best_e, iterations, failures, messages = mid, e0, 0, 0, []
     if free.any():
@@ -181,9 +183,9 @@ def optimize_via(
                     res = minimize(
                         lambda x: prob.objective(full(x)) * scale,
                         x0,
-                        jac=lambda x: prob.gradient(full(x))[free] * scale,
+                        jac=lambda x: prob.gradient(full(x))[free] * width * scale,
                         method="SLSQP",
-                        bounds=list(zip(lower[free], upper[free], strict=True)),
+                        bounds=[(0.0, 1.0)] * int(free.sum()),
                         constraints=constraints,
                         options={"maxiter": maxiter, "ftol": ftol},
                     )
