@@ -67,14 +67,23 @@ def looks_like_path(program: str) -> bool:
     return "/" in program or "\\" in program or program.lower().endswith((".src", ".dat"))
 
 
-def _candidates(program: str, savings: pd.DataFrame) -> pd.DataFrame:
-    if looks_like_path(program):
+class _Index:
+    """Report rows by program name (casefolded) and by normalised file path, built once."""
+
+    def __init__(self, savings: pd.DataFrame):
+        self.by_name: dict[str, list[int]] = {}
+        for i, name in enumerate(savings["program"]):
+            self.by_name.setdefault(str(name).casefold(), []).append(i)
+        self.files = [_norm_path(str(f)) for f in savings["file"]]
+
+    def candidates(self, program: str) -> list[int]:
+        """Positions of the report rows ``program`` names (by name, or by path if it is one)."""
+        if not looks_like_path(program):
+            return self.by_name.get(program.casefold(), [])
         want = _norm_path(program)
-        files = savings["file"].map(_norm_path)
-        hit = (files == want) | files.map(lambda f: f.endswith("/" + want) or want.endswith("/" + f))
-        exact = files == want
-        return savings[exact] if exact.any() else savings[hit]
-    return savings[savings["program"].str.casefold() == program.casefold()]
+        exact = [i for i, f in enumerate(self.files) if f == want]
+        return exact or [i for i, f in enumerate(self.files)
+                         if f.endswith("/" + want) or want.endswith("/" + f)]
 
 
 def fleet_table(inventory: pd.DataFrame, savings: pd.DataFrame, price: float = DEFAULT_PRICE_EUR_PER_KWH,
@@ -95,30 +104,37 @@ def fleet_table(inventory: pd.DataFrame, savings: pd.DataFrame, price: float = D
     inv_path = inventory.attrs.get("path", "<inventory>")
     rep_path = savings.attrs.get("path", "<report>")
     n = len(inventory)
-    saving = np.full(n, np.nan)
-    optimized = np.full(n, np.nan)
-    matched = np.zeros(n, dtype=bool)
-    report_file: list[str | None] = [None] * n
+    index = _Index(savings)
+    files = savings["file"].astype(str).to_numpy()
+    position = np.full(n, -1)
     notes = [""] * n
     warnings: list[str] = []
     unknown: list[str] = []
     for i, (program, robot, line) in enumerate(zip(inventory["program"], inventory["robot_id"],
                                                    inventory["line"], strict=True)):
-        hits = _candidates(program, savings)
+        hits = index.candidates(program)
         if len(hits) == 1:
-            hit = hits.iloc[0]
-            matched[i], saving[i], optimized[i] = True, hit["saving_j_per_run"], hit["optimized_moves"]
-            report_file[i] = hit["file"]
-            if hit["failed_moves"]:
-                notes[i] = f"{hit['failed_moves']} of {hit['moves']} moves failed in the report"
+            position[i] = hits[0]
             continue
-        if hits.empty:
+        if not hits:
             notes[i] = f"not in the report {rep_path}"
         else:
-            notes[i] = f"ambiguous: in {len(hits)} report files ({', '.join(hits['file'])}); give its path"
+            notes[i] = f"ambiguous: in {len(hits)} report files ({', '.join(files[hits])}); give its path"
         warnings.append(f"{inv_path}:{line}: program {program} of robot {robot}: {notes[i]}")
         if program not in unknown:
             unknown.append(program)
+    matched = position >= 0
+    take = np.where(matched, position, 0)
+
+    def column(name: str) -> np.ndarray:
+        values = savings[name].to_numpy(dtype=float)[take] if len(savings) else np.zeros(n)
+        return np.where(matched, values, np.nan)
+
+    saving, optimized = column("saving_j_per_run"), column("optimized_moves")
+    failed, moves = column("failed_moves"), column("moves")
+    report_file = [files[p] if m else None for p, m in zip(take, matched, strict=True)]
+    for i in np.flatnonzero(matched & (failed > 0)):
+        notes[i] = f"{int(failed[i])} of {int(moves[i])} moves failed in the report"
     factor = (inventory["runs_per_unit"] * inventory["units_per_day"] * inventory["days_per_year"]
               * inventory["robots"]).to_numpy(dtype=float)
     kwh = saving * factor / J_PER_KWH / efficiency
@@ -126,7 +142,7 @@ def fleet_table(inventory: pd.DataFrame, savings: pd.DataFrame, price: float = D
         "robot_id": inventory["robot_id"], "program": inventory["program"], "robots": inventory["robots"],
         "runs_per_unit": inventory["runs_per_unit"], "units_per_day": inventory["units_per_day"],
         "days_per_year": inventory["days_per_year"], "matched": matched, "report_file": report_file,
-        "optimized_moves": pd.array(optimized, dtype="Int64") if n else pd.array([], dtype="Int64"),
+        "optimized_moves": pd.array(optimized, dtype="Int64"),
         "saving_j_per_run": saving, "kwh_per_year": kwh, "eur_per_year": kwh * price,
         "co2_kg_per_year": kwh * co2, "note": notes, "line": inventory["line"],
     }, index=inventory.index)[FLEET_COLUMNS]

@@ -51,12 +51,14 @@ def read_savings(path: Path | str) -> pd.DataFrame:
                         "line": line})
     moves = pd.DataFrame.from_records(records, columns=["program", "file", "status", "saving_j", "line"])
     moves["key"] = moves["program"].str.casefold()
+    moves["optimized"] = (moves["status"] == "optimized").astype(int)
+    moves["failed"] = (moves["status"] == "failed").astype(int)
     grouped = moves.groupby(["key", "file"], sort=False)
     frame = pd.DataFrame({
         "program": grouped["program"].first(),
         "moves": grouped.size(),
-        "optimized_moves": grouped["status"].agg(lambda s: int((s == "optimized").sum())),
-        "failed_moves": grouped["status"].agg(lambda s: int((s == "failed").sum())),
+        "optimized_moves": grouped["optimized"].sum(),
+        "failed_moves": grouped["failed"].sum(),
         "saving_j_per_run": grouped["saving_j"].sum(),
         "line": grouped["line"].min(),
     }).reset_index()

@@ -71,9 +71,11 @@ def test_unknown_programs_are_marked_not_zero(tmp_path):
 
 def test_known_program_without_optimized_moves_saves_zero(tmp_path):
     inv = read_inventory(write_inventory(tmp_path / "inv.csv", [["R1", "umsetzen", "1", "100", "250", "1"]]))
-    sav = read_savings(write_report(tmp_path / "p.csv", [move("Umsetzen", None, status="skipped")]))
+    sav = read_savings(write_report(tmp_path / "p.csv", [move("Umsetzen", None, status="skipped"),
+                                                         move("Umsetzen", None, status="failed", line=20)]))
     result = fleet_table(inv, sav)
     assert bool(result.rows.loc[0, "matched"]) and result.rows.loc[0, "kwh_per_year"] == 0.0
+    assert result.rows.loc[0, "note"] == "1 of 2 moves failed in the report"
     assert result.unknown_programs == []
 
 
