@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+
 import click
 
 from ..errors import KrlError
@@ -58,6 +60,10 @@ def command(inventory, report, price, co2, efficiency, output, fmt, plot, top) -
     import fleet
     from fleet.output import format_table, to_document, write_csv
 
+    inputs = {os.path.realpath(inventory), os.path.realpath(report)}
+    for target in (output, plot):
+        if target and os.path.realpath(target) in inputs:
+            raise _Failure(f"{target}: is an input file; refusing to overwrite it")
     try:
         inv = fleet.read_inventory(inventory)
         sav = fleet.read_savings(report)

@@ -135,3 +135,11 @@ def test_help_states_defaults_with_their_sources():
     assert "Umweltbundesamt" in text and "VEA" in text and "BDEW" in text
     assert math.isclose(fleet_command._PRICE, fleet.DEFAULT_PRICE_EUR_PER_KWH)
     assert math.isclose(fleet_command._CO2, fleet.DEFAULT_CO2_KG_PER_KWH)
+
+
+def test_refuses_to_overwrite_an_input(thesis):
+    inv, rep = thesis
+    before = inv.read_bytes()
+    result = _run(inv, "--savings", rep, "-o", inv)
+    assert result.exit_code == 2 and "input file" in result.stderr
+    assert inv.read_bytes() == before

@@ -145,3 +145,17 @@ def test_report_errors_are_located(tmp_path):
 def test_report_header_only_is_empty(tmp_path):
     sav = read_savings(write_report(tmp_path / "p.csv", []))
     assert sav.empty
+
+
+def test_reads_the_report_krlopt_itself_writes(tmp_path):
+    """Round trip with the real report writer (BOM, CRLF, every REPORT_COLUMNS field)."""
+    from krlopt.report.moves import report_csv
+
+    moves = [move("KlebenSeitenwand", 299.0), move("KlebenSeitenwand", None, status="skipped", line=30),
+             move("Umsetzen", 12.25, file="palettieren/Umsetzen.src")]
+    (tmp_path / "p.csv").write_bytes(report_csv(moves))
+    sav = read_savings(tmp_path / "p.csv").set_index("program")
+    assert sav.loc["KlebenSeitenwand", "saving_j_per_run"] == 299.0
+    assert sav.loc["KlebenSeitenwand", "line"] == 2
+    assert sav.loc["Umsetzen", "file"] == "palettieren/Umsetzen.src"
+    assert sav.loc["Umsetzen", "saving_j_per_run"] == 12.25
