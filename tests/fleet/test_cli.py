@@ -143,3 +143,10 @@ def test_refuses_to_overwrite_an_input(thesis):
     result = _run(inv, "--savings", rep, "-o", inv)
     assert result.exit_code == 2 and "input file" in result.stderr
     assert inv.read_bytes() == before
+
+
+def test_report_without_moves_is_exit_2(tmp_path, thesis):
+    inv, _ = thesis
+    rep = write_report(tmp_path / "empty.csv", [])
+    result = _run(inv, "--savings", rep)
+    assert result.exit_code == 2 and "lists no moves" in result.stderr
