@@ -1,0 +1,80 @@
+"""`krlopt measure` through click: the JSON contract, exit codes, --compare and --plot."""
+
+import json
+
+import pytest
+from click.testing import CliRunner
+
+from krlopt.cli import cli
+from tests.measure import synthetic
+
+THESIS_START = "{A1 -53.8,A2 -70.34,A3 98.82,A4 -69.87,A5 -58.7,A6 55.7}"
+THESIS_END = "{A1 -7.61,A2 -119.27,A3 88.49,A4 10.27,A5 32.41,A6 -10.19}"
+
+
+@pytest.fixture(scope="module")
+def log(tmp_path_factory):
+    path = tmp_path_factory.mktemp("measure") / "trace.log"
+    synthetic.write_rsi(path, *synthetic.recording(seed=3))
+    return path
+
+
+def _run(*args):
+    return CliRunner().invoke(cli, ["measure", *map(str, args)])
+
+
+def test_json_shape(log):
+    result = _run(log, "--format", "json")
+    assert result.exit_code == 0, result.output
+    doc = json.loads(result.stdout)
+    assert len(doc["moves"]) == 4
+    for move in doc["moves"]:
+        assert {"start_s", "end_s", "duration_s", "energy_j"} <= move.keys()
+        assert set(move["energy_j"]) == {"dc-bus", "per-axis", "regen"}
+        assert all(isinstance(v, float) for v in move["energy_j"].values())
+        assert move["duration_s"] == pytest.approx(move["end_s"] - move["start_s"])
+
+
+def test_table_and_threshold(log):
+    result = _run(log)
+    assert result.exit_code == 0 and "dc-bus_J" in result.stdout
+    high = json.loads(_run(log, "--format", "json", "--threshold", "1000").stdout)
+    assert len(high["moves"]) == 2  # only moves 3 and 4 peak above 1 kW summed |power|
+
+
+def test_compare_reproduces_the_reference_simulation(log, tmp_path):
+    png = tmp_path / "p.png"
+    result = _run(log, "--format", "json", "--compare", THESIS_START, THESIS_END, "--move", "2",
+                  "--duration", "1.2", "--plot", png)
+    assert result.exit_code == 0, result.output
+    cmp = json.loads(result.stdout)["compare"]
+    assert cmp["move"] == 2 and cmp["matched_by"] == "number"
+    assert cmp["simulated_j"]["dc-bus"] == pytest.approx(2426.5, abs=1.0)  # domain.md section 6
+    assert cmp["simulated_j"]["per-axis"] == pytest.approx(2878.7, abs=1.0)
+    measured = cmp["measured_j"]["dc-bus"]
+    assert cmp["error_pct"]["dc-bus"] == pytest.approx((2426.5 - measured) / measured * 100, rel=1e-3)
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_compare_matches_by_pose_by_default(log):
+    doc = json.loads(_run(log, "--format", "json", "--compare", THESIS_START, THESIS_END).stdout)
+    assert doc["compare"]["move"] == 2 and doc["compare"]["matched_by"] == "pose"
+    assert doc["compare"]["pose_error_deg"] < 0.1
+    assert doc["compare"]["simulated_duration_s"] == pytest.approx(doc["moves"][1]["duration_s"], abs=0.005)
+
+
+def test_bad_log_is_one_error_line_exit_2(tmp_path):
+    path = tmp_path / "bad.csv"
+    path.write_text("time_s,a1,a2,a3,a4,a5,a6,tau1,tau2,tau3,tau4,tau5,tau6\n0,0,0,0,0,0,0,0,0,0,0,0,0\n"
+                    "0,0,0,0,0,0,0,0,0,0,0,0,0\n")
+    result = _run(path)
+    assert result.exit_code == 2
+    assert f"Error: {path}:3:" in result.stderr and "Traceback" not in result.output
+
+
+def test_usage_errors(log, tmp_path):
+    assert _run(log, "--move", "2").exit_code == 2
+    assert _run(log, "--compare", "{A1 0}", THESIS_END).exit_code == 2
+    result = _run(log, "--compare", THESIS_START, THESIS_END, "--move", "9")
+    assert result.exit_code == 2 and "move 9" in result.stderr
+    assert _run(tmp_path / "missing.log").exit_code == 2
