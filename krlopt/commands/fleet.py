@@ -70,10 +70,10 @@ def command(inventory, report, price, co2, efficiency, output, fmt, plot, top) -
         result = fleet.fleet_table(inv, sav, price=price, co2=co2, efficiency=efficiency)
     except KrlError as exc:
         raise _Failure(str(exc)) from None
-    for warning in result.warnings:
-        click.echo(f"Warning: {warning}", err=True)
     if sav.empty:
         raise _Failure(f"{report}: the report lists no moves (did `krlopt optimize` find any programs?)")
+    for warning in result.warnings:
+        click.echo(f"Warning: {warning}", err=True)
     if result.matched_count == 0:
         raise _Failure(f"none of the {len(result.rows)} inventory rows has a program in {report}")
     try:
