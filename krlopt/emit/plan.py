@@ -58,6 +58,7 @@ class PlannedVia:
     via_deg: tuple[float, ...]  # A1..A6 [deg] exactly as written (rounded), shape (6,)
     style: str  # "ptp-fold", "sptp-fold" or "plain"
     motion_line: int  # line of the flagged motion in the original .src
+    target: str | None = None  # the flagged motion's target, e.g. "XHOME"
 
 
 @dataclass
@@ -79,6 +80,14 @@ class ProgramEdit:
     @property
     def via_deg(self) -> tuple[float, ...]:
         return self.vias[0].via_deg
+
+    @property
+    def via_names(self) -> list[str]:
+        return [v.name for v in self.vias]
+
+    @property
+    def via_values(self) -> list[tuple[float, ...]]:
+        return [v.via_deg for v in self.vias]
 
 
 def _where(program: Program, motion: Motion | None = None) -> dict:
@@ -292,12 +301,15 @@ def via_values(program: Program, via_motion: Motion) -> tuple[float, ...]:
 
 
 def plan_via_points(program: Program, moves: Sequence[tuple[Motion, Sequence[float]]],
-                    reparse: Reparse | None = None) -> ProgramEdit:
-    """Insert one via point before each of ``moves`` (motion, A1..A6 [deg]) of one program.
+                    reparse: Reparse | None = None,
+                    updates: Sequence[tuple[Motion, Sequence[float]]] = ()) -> ProgramEdit:
+    """Insert one via point before each of ``moves`` (motion, A1..A6 [deg]) of one program, and
+    give the existing via motions in ``updates`` new values, all in one edit.
 
     Names are unique across the program (``ViaJustOptUp``, ``ViaJustOptUp2``, ...), PDAT numbers
-    increase from the next free one. The result is re-parsed and checked before it is returned;
-    any problem raises :class:`EmitError` and nothing is returned.
+    increase from the next free one. ``ProgramEdit.vias`` lists the inserted points in the order
+    of ``moves``, then the updated ones. The result is re-parsed and checked before it is
+    returned; any problem raises :class:`EmitError` and nothing is returned.
     """
     if program.src is None:
         raise EmitError("program has no .src")
@@ -312,7 +324,7 @@ def plan_via_points(program: Program, moves: Sequence[tuple[Motion, Sequence[flo
     dat_text: list[str] = []
     vias: list[PlannedVia] = []
     seen: set[int] = set()
-    for motion, via_deg in sorted(moves, key=lambda mv: mv[0].block.start):
+    for motion, via_deg in moves:
         if motion.kind not in ("PTP", "SPTP"):
             raise EmitError(f"via points are for PTP/SPTP moves, not {motion.kind}",
                             **_where(program, motion))
@@ -348,9 +360,17 @@ def plan_via_points(program: Program, moves: Sequence[tuple[Motion, Sequence[flo
         axes += [f"E{i} {t}" for i, t in enumerate(_external_axes(program, motion), start=1)]
         dat_text.append(render("via_point.dat.j2", dat_source.newline, indent=dat_indent, name=name,
                                axes=axes, fdat=fdat, pdat=pdat))
-        vias.append(PlannedVia(name, pdat["name"] if pdat else None, rounded, style, motion.line))
-    edit = ProgramEdit(apply(src, src_edits), apply(dat_source, [_dat_insertion(dat_source, program,
-                                                                                "".join(dat_text))]), vias)
+        vias.append(PlannedVia(name, pdat["name"] if pdat else None, rounded, style, motion.line,
+                               motion.target))
+    dat_edits: list[Insertion | Patch] = []
+    if moves:
+        dat_edits.append(_dat_insertion(dat_source, program, "".join(dat_text)))
+    updated = []
+    for via_motion, via_deg in updates:
+        patches, planned = _value_patches(program, via_motion, via_deg)
+        dat_edits += patches
+        updated.append(planned)
+    edit = ProgramEdit(apply(src, src_edits), apply(dat_source, dat_edits), vias + updated)
     verify(program, edit, reparse)
     return edit
 
@@ -361,12 +381,10 @@ def plan_via_point(program: Program, motion: Motion, via_deg: Sequence[float],
     return plan_via_points(program, [(motion, via_deg)], reparse)
 
 
-def update_via_point(program: Program, via_motion: Motion, via_deg: Sequence[float],
-                     reparse: Reparse | None = None) -> ProgramEdit:
-    """Replace only the A1..A6 values of an existing via point's E6AXIS declaration (``--update``)."""
-    if program.dat is None or program.src is None:
-        raise EmitError("program has no .src/.dat", **_where(program, via_motion))
-    decl = program.dat.find(via_motion.target or "")
+def _value_patches(program: Program, via_motion: Motion, via_deg: Sequence[float]
+                   ) -> tuple[list[Patch], PlannedVia]:
+    """Patches replacing only the A1..A6 numbers of an existing via point's E6AXIS declaration."""
+    decl = program.dat.find(via_motion.target or "") if program.dat is not None else None
     if decl is None or decl.type_name != "E6AXIS":
         raise EmitError(f"no E6AXIS declaration of {via_motion.target}", **_where(program, via_motion))
     dat_source = program.dat.source
@@ -380,23 +398,39 @@ def update_via_point(program: Program, via_motion: Motion, via_deg: Sequence[flo
         start = dat_source.byte_offset(decl.span.start + m.start(1))
         end = dat_source.byte_offset(decl.span.start + m.end(1))
         patches.append(Patch(start, end, dat_source.encode(value)))
-    name = via_motion.target[1:]
-    edit = ProgramEdit(program.src.raw, apply(dat_source, patches),
-                       [PlannedVia(name, None, rounded, "update", via_motion.line)])
-    verify(program, edit, reparse, inserted=False)
-    return edit
+    after = next((m for r in program.routines for i, m in enumerate(r.motions)
+                  if i > 0 and r.motions[i - 1] is via_motion), None)
+    return patches, PlannedVia(via_motion.target[1:], None, rounded, "update", via_motion.line,
+                               after.target if after is not None else None)
+
+
+def update_via_point(program: Program, via_motion: Motion, via_deg: Sequence[float],
+                     reparse: Reparse | None = None) -> ProgramEdit:
+    """Replace only the A1..A6 values of an existing via point's E6AXIS declaration (``--update``)."""
+    return plan_via_points(program, [], reparse, updates=[(via_motion, via_deg)])
 
 
 def _default_reparse(program: Program, src_bytes: bytes, dat_bytes: bytes) -> Program:
-    from krlopt.krl import parse_program_bytes  # the front end's entry point for bytes in memory
+    """Parse edited bytes with the project's parser, from a private temp folder (same file names)."""
+    import tempfile
+    from pathlib import Path
 
-    return parse_program_bytes(program, src_bytes, dat_bytes)
+    from krlopt.krl import parse_program
+
+    with tempfile.TemporaryDirectory(prefix="krlopt-verify-") as tmp:
+        src = Path(tmp) / program.src.path.name
+        src.write_bytes(src_bytes)
+        dat = None
+        if program.dat is not None:
+            dat = Path(tmp) / program.dat.source.path.name
+            dat.write_bytes(dat_bytes)
+        return parse_program(src, dat)
 
 
-def verify(program: Program, edit: ProgramEdit, reparse: Reparse | None = None,
-           inserted: bool = True) -> Program:
-    """Re-parse ``edit`` and check it: one motion more per via point, right before its flagged
-    motion, with the right target and values; every other motion unchanged. Returns the new program."""
+def verify(program: Program, edit: ProgramEdit, reparse: Reparse | None = None) -> Program:
+    """Re-parse ``edit`` and check it: one motion more per inserted via point, directly before its
+    flagged motion, with its planned values (also for updated ones); all other motions unchanged
+    (kind, target, flag, order). Returns the re-parsed program; raises :class:`EmitError`."""
     reparse = reparse or _default_reparse
     try:
         new = reparse(program, edit.src_bytes, edit.dat_bytes)
@@ -406,33 +440,27 @@ def verify(program: Program, edit: ProgramEdit, reparse: Reparse | None = None,
     def key(m: Motion) -> tuple:
         return (m.routine.upper(), m.kind, (m.target or "").upper(), m.flag is not None)
 
-    old_keys = [key(m) for m in program.motions]
-    via_names = {"X" + v.name.upper() for v in edit.vias}
+    inserted = [v for v in edit.vias if v.style != "update"]
+    names_in = {"X" + v.name.upper() for v in inserted}
     new_motions = new.motions
-    if inserted:
-        kept = [m for m in new_motions if (m.target or "").upper() not in via_names]
-        if len(new_motions) != len(program.motions) + len(edit.vias):
-            raise EmitError(f"expected {len(program.motions) + len(edit.vias)} motions after the edit, "
-                            f"found {len(new_motions)}", **_where(program))
-    else:
-        kept = new_motions
-    if [key(m) for m in kept] != old_keys:
+    if len(new_motions) != len(program.motions) + len(inserted):
+        raise EmitError(f"expected {len(program.motions) + len(inserted)} motions after the edit, "
+                        f"found {len(new_motions)}", **_where(program))
+    kept = [m for m in new_motions if (m.target or "").upper() not in names_in]
+    if [key(m) for m in kept] != [key(m) for m in program.motions]:
         raise EmitError("the edit changed motions it should not touch", **_where(program))
     for via in edit.vias:
-        if inserted:
-            target = "X" + via.name.upper()
-            hits = [i for i, m in enumerate(new_motions) if (m.target or "").upper() == target]
-            if len(hits) != 1:
-                raise EmitError(f"via point X{via.name} found {len(hits)} times after the edit",
-                                **_where(program))
-            i = hits[0]
-            after = new_motions[i + 1] if i + 1 < len(new_motions) else None
-            if after is None or existing_via(new, after) is not new_motions[i]:
-                raise EmitError(f"via point X{via.name} is not directly before its motion", **_where(program))
-            via_motion = new_motions[i]
-        else:
-            via_motion = next(m for m in new_motions if (m.target or "").upper() == "X" + via.name.upper())
-        if via_values(new, via_motion) != via.via_deg:
+        target = "X" + via.name.upper()
+        hits = [i for i, m in enumerate(new_motions) if (m.target or "").upper() == target]
+        if len(hits) != 1:
+            raise EmitError(f"via point X{via.name} found {len(hits)} times after the edit",
+                            **_where(program))
+        i = hits[0]
+        after = new_motions[i + 1] if i + 1 < len(new_motions) else None
+        if via.style != "update" and (after is None or existing_via(new, after) is not new_motions[i]
+                                      or (after.target or "").upper() != (via.target or "").upper()):
+            raise EmitError(f"via point X{via.name} is not directly before its motion", **_where(program))
+        if via_values(new, new_motions[i]) != via.via_deg:
             raise EmitError(f"X{via.name} does not hold the planned values", **_where(program))
         if via.pdat_name and (new.dat.find(via.pdat_name) is None or new.dat.find("F" + via.name) is None):
             raise EmitError(f"{via.pdat_name}/F{via.name} missing after the edit", **_where(program))
