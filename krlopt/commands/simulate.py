@@ -1,9 +1,141 @@
-"""`krlopt simulate` (placeholder until its issue lands)."""
+"""`krlopt simulate`: one move as the optimiser sees it."""
+
+from __future__ import annotations
 
 import click
+import numpy as np
+
+from ..errors import KrlError
+from ..krl.model import Frame, Load
+from ._common import axes_from_option, format_option, json_dumps, parse_aggregate_option
+
+ENERGY_CHOICES = ("dc-bus", "per-axis", "regen")
+
+
+def _frame(agg, option: str) -> Frame:
+    values = {}
+    for key in ("X", "Y", "Z", "A", "B", "C"):
+        v = agg.number(key) if agg is not None else None
+        values[key.lower()] = 0.0 if v is None else v
+    return Frame(**values)
+
+
+def _load_option(text: str | None) -> Load | None:
+    """``{M 150,CM {X 0,...,C 0},J {X 5,Y 5,Z 5}}`` -> Load (kg, mm/deg, kg m^2)."""
+    if text is None:
+        return None
+    agg = parse_aggregate_option(text, "--payload")
+    mass = agg.number("M")
+    if mass is None:
+        raise click.BadParameter(f"no mass M in {text!r}", param_hint="--payload")
+    cm, j = agg.get("CM"), agg.get("J")
+    if cm is not None and not hasattr(cm, "number"):
+        raise click.BadParameter("CM must be a frame {X ..,Y ..,Z ..,A ..,B ..,C ..}", param_hint="--payload")
+    if j is not None and not hasattr(j, "number"):
+        raise click.BadParameter("J must be {X ..,Y ..,Z ..}", param_hint="--payload")
+    inertia = tuple((j.number(k) or 0.0) if j is not None else 0.0 for k in ("X", "Y", "Z"))
+    return Load(mass_kg=mass, cm=_frame(cm, "--payload"), inertia=inertia)
+
+
+def _tool_option(text: str | None) -> Frame | None:
+    return None if text is None else _frame(parse_aggregate_option(text, "--tool"), "--tool")
+
+
+def _table(summary: dict) -> str:
+    lines = [
+        f"energy        {summary['energy_j']:10.1f} J ({summary['energy_model']})",
+        "energies      " + ", ".join(f"{k} {v:.1f} J" for k, v in summary["energies_j"].items()),
+        f"duration      {summary['duration_s']:10.3f} s ({summary['samples']} samples)",
+    ]
+    rows = [
+        ("axis", [f"A{i}" for i in range(1, 7)]),
+        ("energy J", summary["energy_per_axis_j"]),
+        ("speed deg/s", summary["peak_speed_deg_s"]),
+        ("acc deg/s2", summary["peak_acc_deg_s2"]),
+        ("torque Nm", summary["peak_torque_nm"]),
+        ("via deg", summary["via_deg"]),
+    ]
+    for name, values in rows:
+        cells = [v if isinstance(v, str) else f"{v:.2f}" for v in values]
+        lines.append(f"{name:<12}" + "".join(f"{c:>11}" for c in cells))
+    lines.append(f"speed margin  {summary['speed_margin_min_deg_s']:10.2f} deg/s")
+    opt = summary.get("optimization")
+    if opt:
+        via = ", ".join(f"{v:.3f}" for v in opt["via"].values())
+        lines += [
+            f"optimised     {opt['status']}: {opt['energy_optimized_j']:.1f} J "
+            f"(saving {opt['saving_j']:.1f} J, {opt['saving_pct']:.1f} %)",
+            f"optimised via {via}",
+            f"max TCP deviation {opt['max_tcp_deviation_mm']:.1f} mm, "
+            f"{opt['optimizer']['iterations']} iterations, {opt['optimizer']['wall_s']:.3f} s",
+        ]
+    return "\n".join(lines)
 
 
 @click.command("simulate")
-def command() -> None:
-    """Not implemented yet."""
-    raise click.ClickException("krlopt simulate is not implemented yet")
+@click.option("--start", "start_text", required=True, help="Start axes {A1 ..,...,A6 ..} [deg].")
+@click.option("--end", "end_text", required=True, help="End axes {A1 ..,...,A6 ..} [deg].")
+@click.option("--via", "via_text", default=None, help="Via axes at half the move time (default: midpoint).")
+@click.option("--duration", type=float, default=None, help="Move time [s] (default: estimated).")
+@click.option("--step", type=float, default=0.004, show_default=True, help="Sample step [s].")
+@click.option("--robot", default=None, help="Built-in robot name or a robot .toml file.")
+@click.option("--model", type=click.Choice(["rigid", "thesis2023"]), default="rigid", show_default=True,
+              help="Dynamics model (thesis2023: the thesis' own model, for validation only).")
+@click.option("--energy", "energy_model", type=click.Choice(ENERGY_CHOICES), default="dc-bus",
+              show_default=True, help="Energy model.")
+@click.option("--no-compensation", is_flag=True, help="Ignore the axis-2 weight compensation.")
+@click.option("--payload", default=None, help="Load {M ..,CM {X ..,...,C ..},J {X ..,Y ..,Z ..}}.")
+@click.option("--tool", "tool_text", default=None, help="Tool frame {X ..,...,C ..} for the TCP deviation.")
+@click.option("--vel", "vel_percent", type=click.FloatRange(0, 100, min_open=True), default=100.0,
+              show_default=True, help="VEL [%] of the move: scales the speed limits.")
+@click.option("--optimize", "do_optimize", is_flag=True, help="Also optimise the via point.")
+@click.option("--max-deviation", "max_deviation_mm", type=click.FloatRange(0, min_open=True), default=None,
+              help="With --optimize: largest TCP distance [mm] to the original path.")
+@format_option
+@click.option("--plot", "plot_path", type=click.Path(dir_okay=False), default=None,
+              help="Write a PNG: axis angles, speeds against limits, power.")
+def command(start_text, end_text, via_text, duration, step, robot, model, energy_model, no_compensation,
+            payload, tool_text, vel_percent, do_optimize, max_deviation_mm, fmt, plot_path) -> None:
+    """Simulate one PTP move through a via point at half its time and print its energy.
+
+    Axis values are KRL aggregates in controller degrees, e.g.
+    "{A1 -53.8,A2 -70.34,A3 98.82,A4 -69.87,A5 -58.7,A6 55.7}".
+    """
+    from ..motion.simulate import simulate
+    from ..robot.dynamics import build_dynamics
+
+    start = np.array(axes_from_option(start_text, "--start"))
+    end = np.array(axes_from_option(end_text, "--end"))
+    via = None if via_text is None else np.array(axes_from_option(via_text, "--via"))
+    load, tool = _load_option(payload), _tool_option(tool_text)
+    if duration is not None and not duration > 0:
+        raise click.BadParameter("must be positive", param_hint="--duration")
+    if not step > 0:
+        raise click.BadParameter("must be positive", param_hint="--step")
+    try:
+        dyn = build_dynamics(robot, payload=load, compensation=not no_compensation, model=model)
+        for what, axes in (("--start", start), ("--end", end), ("--via", via)):
+            if axes is not None:
+                dyn.desc.check_axes(axes, what)
+        sim = simulate(dyn, start, end, via, duration, step, energy_model, vel_percent, tool)
+        summary = sim.summary()
+        optimized = None
+        if do_optimize:
+            from ..optimize.solve import optimize_via
+
+            res = optimize_via(dyn, start, end, sim.duration_s, step, energy_model, vel_percent,
+                               max_deviation_mm=max_deviation_mm, tool=tool)
+            summary["optimization"] = res.to_dict()
+            optimized = simulate(dyn, start, end, res.via_deg, sim.duration_s, step, energy_model,
+                                 vel_percent, tool)
+        if plot_path is not None:
+            from ..motion.plot import plot_simulation
+
+            plot_simulation(plot_path, sim, optimized)
+    except ValueError as exc:  # bad grids, zero-length moves
+        raise click.UsageError(str(exc)) from None
+    except OSError as exc:
+        raise click.UsageError(f"cannot write {plot_path}: {exc}") from None
+    except KrlError as exc:
+        raise click.UsageError(str(exc)) from None
+    click.echo(json_dumps(summary) if fmt == "json" else _table(summary))

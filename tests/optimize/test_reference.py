@@ -1,0 +1,95 @@
+"""Reference figures of domain.md section 6 on the real model (thesis move, CAD set, 1.2 s, 4 ms)."""
+
+import numpy as np
+import pytest
+
+from krlopt.motion.simulate import simulate
+from krlopt.optimize.problem import ViaProblem
+from krlopt.optimize.solve import optimize_via
+
+dynamics = pytest.importorskip("krlopt.robot.dynamics")
+
+START = np.array([-53.8, -70.34, 98.82, -69.87, -58.7, 55.7])
+END = np.array([-7.61, -119.27, 88.49, 10.27, 32.41, -10.19])
+MID = (START + END) / 2
+THESIS_OPT = np.array([-25.0007, -96.0711, 8.8200 + 90, 10.2700, -47.7822, -10.1900])
+ADJUSTED = np.concatenate([THESIS_OPT[:3], (THESIS_OPT[3:] + MID[3:]) / 2])
+
+
+@pytest.fixture(scope="module")
+def dyn():
+    return dynamics.build_dynamics()
+
+
+def test_midpoint_energies(dyn):
+    sim = simulate(dyn, START, END, duration=1.2)
+    assert sim.samples == 301
+    assert sim.energies["per-axis"] == pytest.approx(2878.7, rel=0.002)
+    assert sim.energies["dc-bus"] == pytest.approx(2426.5, rel=0.002)
+
+
+def test_thesis_adjusted_point(dyn):
+    sim = simulate(dyn, START, END, ADJUSTED, duration=1.2)
+    assert sim.energies["dc-bus"] == pytest.approx(2143.7, rel=0.002)
+
+
+def test_gradient_through_jvp_matches_finite_differences(dyn):
+    p = ViaProblem(dyn, START, END, 1.2)
+    via = ADJUSTED + 0.37
+    g = p.gradient(via)
+    h = 1e-5
+    fd = np.array([(p.objective(via + h * e) - p.objective(via - h * e)) / (2 * h) for e in np.eye(6)])
+    assert np.allclose(g, fd, rtol=1e-5, atol=1e-5 * np.abs(fd).max())
+    jac = p.torque_constraint_jacobian(via)
+    fdj = np.stack(
+        [(p.torque_constraint(via + h * e) - p.torque_constraint(via - h * e)) / (2 * h) for e in np.eye(6)], -1
+    )
+    assert np.allclose(jac, fdj, atol=1e-7)
+
+
+def _check_every_sample(dyn, res, vel=100.0):
+    sim = simulate(dyn, START, END, res.via_deg, duration=res.duration_s)
+    desc = dyn.desc
+    assert np.all(np.abs(sim.qd) <= desc.speed_deg_s * vel / 100 + 1e-9)
+    assert np.all(np.abs(sim.tau) <= desc.torque_nm)
+    assert res.speed_margin_deg_s >= 0 and res.torque_margin_nm >= 0
+    lo, hi = np.minimum(START, END), np.maximum(START, END)
+    assert np.all(res.via_deg >= lo - 1e-9) and np.all(res.via_deg <= hi + 1e-9)
+    assert sim.energy_j == pytest.approx(res.energy_optimized_j)
+
+
+def test_optimum_within_thesis_bounds_and_limits(dyn):
+    res = optimize_via(dyn, START, END, duration=1.2)
+    assert res.status.value == "optimized"
+    assert res.energy_initial_j == pytest.approx(2426.5, rel=0.002)
+    assert res.energy_optimized_j <= 2112.0
+    _check_every_sample(dyn, res)
+    assert res.max_tcp_deviation_mm is not None and res.max_tcp_deviation_mm > 0
+
+
+def test_max_deviation_is_respected(dyn):
+    free = optimize_via(dyn, START, END, duration=1.2, starts=1)
+    limit = 0.5 * free.max_tcp_deviation_mm
+    res = optimize_via(dyn, START, END, duration=1.2, starts=1, max_deviation_mm=limit)
+    assert res.status.value == "optimized"
+    assert res.max_tcp_deviation_mm <= limit + 1e-6
+    assert free.energy_optimized_j <= res.energy_optimized_j < res.energy_initial_j
+    _check_every_sample(dyn, res)
+
+
+def test_thesis_adjustment_record(dyn):
+    res = optimize_via(dyn, START, END, duration=1.2, starts=1, adjust="thesis", speed_limits=False)
+    assert res.adjusted == "thesis"
+    assert res.energy_optimized_j < res.energy_initial_j
+
+
+def test_thesis2023_reproduces_the_thesis_optimum():
+    try:
+        dyn = dynamics.build_dynamics(model="thesis2023")
+    except ImportError as exc:  # the thesis variant lands separately
+        pytest.skip(f"thesis2023 model not available: {exc}")
+    mid = simulate(dyn, START, END, duration=1.2, energy_model="per-axis")
+    assert mid.energy_j == pytest.approx(2001.3, rel=0.002)
+    res = optimize_via(dyn, START, END, duration=1.2, energy_model="per-axis", speed_limits=False,
+                       torque_limits=False, deviation=False)
+    assert res.energy_optimized_j <= 1807.5
