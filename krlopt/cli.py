@@ -47,7 +47,8 @@ for _command in (
 def main(argv: list[str] | None = None) -> None:
     """Console entry point: run the group, turn krlopt's errors into one line and exit 2."""
     try:
-        cli.main(args=argv, prog_name="krlopt", standalone_mode=False)
+        # without standalone mode click *returns* the code of ctx.exit()/Exit(n)
+        rc = cli.main(args=argv, prog_name="krlopt", standalone_mode=False)
     except click.exceptions.Abort:
         click.echo("Error: aborted", err=True)
         sys.exit(EXIT_USAGE)
@@ -64,7 +65,7 @@ def main(argv: list[str] | None = None) -> None:
         sys.exit(130)
     except BrokenPipeError:
         sys.exit(0)
-    sys.exit(EXIT_OK)
+    sys.exit(rc if isinstance(rc, int) else EXIT_OK)
 
 
 if __name__ == "__main__":  # pragma: no cover
