@@ -5,13 +5,13 @@ chosen so that P_i = tau_i * qd_i is the mechanical power of axis i: angles go t
 theta = sign * A + offset and torques come back multiplied by ``sign``.
 
 Implementation (measured with ``benchmarks/bench_dynamics.py``, 301 samples, 2-core box):
-- ``torques``: a numpy recursive Newton-Euler over the 6 links, arrays (3, N), no per-sample
-  loop; about 10x faster than a per-sample ``pin.rnea`` loop (``torques_reference``, kept as
-  the baseline and as the second implementation the tests compare with to 1e-9).
-- ``derivatives`` / ``jvp``: complex-step differentiation of that same numpy RNEA (every
-  operation is analytic, so the result is exact to rounding, no step-size trade-off); all
-  directions go through one batched call. ``derivatives_reference`` is the per-sample
-  ``pin.computeRNEADerivatives`` loop the tests check against.
+- ``torques``: a numpy recursive Newton-Euler over the 6 links on (M,) component arrays, no
+  per-sample loop (``RigidKernel``); ``torques_reference`` is the per-sample ``pin.rnea`` loop,
+  kept as the baseline and as the second implementation the tests compare with to 1e-9.
+- ``derivatives`` (rigid): the per-sample ``pin.computeRNEADerivatives`` loop; it measured
+  about 5x faster than complex-step differentiation of the numpy kernel over 18 directions
+  (``derivatives_complex_step``, exact to rounding, used for ``thesis2023`` and by ``jvp``).
+  ``jvp`` gives derivatives along a few directions (e.g. the 6 via-point basis directions).
 - Weight compensation (description ``[compensation]``): the static gravity torque that the
   listed links (2 and 3) cause at the listed axis (2) is subtracted from that axis' torque,
   computed in the same recursion (not the wrist links, not the payload).
@@ -36,105 +36,159 @@ MODELS = ("rigid", "thesis2023")
 _H = 1e-30  # complex step
 
 
+# Vectors are tuples of three components; a component is an array (M,) or a Python float,
+# and exact zeros (the many zero entries of DH placements) are skipped, not computed.
+
+
+def _is0(x) -> bool:
+    return type(x) is float and x == 0.0
+
+
+def _add(*xs):
+    out = 0.0
+    for x in xs:
+        if not _is0(x):
+            out = x if _is0(out) else out + x
+    return out
+
+
+def _sub(a, b):
+    if _is0(b):
+        return a
+    return -b if _is0(a) else a - b
+
+
+def _mul(a, b):
+    if _is0(a) or _is0(b):
+        return 0.0
+    if type(a) is float and abs(a) == 1.0:
+        return b if a > 0 else -b
+    if type(b) is float and abs(b) == 1.0:
+        return a if b > 0 else -a
+    return a * b
+
+
 def _cross(a, b):
-    """Cross product of (3, ...) arrays (either may be a constant (3,) vector)."""
-    return np.stack(
-        (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+    return (
+        _sub(_mul(a[1], b[2]), _mul(a[2], b[1])),
+        _sub(_mul(a[2], b[0]), _mul(a[0], b[2])),
+        _sub(_mul(a[0], b[1]), _mul(a[1], b[0])),
     )
+
+
+def _vadd(*vs):
+    return tuple(_add(*(v[k] for v in vs)) for k in range(3))
+
+
+def _scale(x, v):
+    return tuple(_mul(x, c) for c in v)
+
+
+def _matvec(m, v):
+    """Constant matrix (tuple of 3 row tuples) times vector."""
+    return tuple(_add(*(_mul(m[r][k], v[k]) for k in range(3))) for r in range(3))
+
+
+def _rzt(c, s, u):
+    """Rz(theta)^T u."""
+    return (_add(_mul(c, u[0]), _mul(s, u[1])), _sub(_mul(c, u[1]), _mul(s, u[0])), u[2])
+
+
+def _rz(c, s, u):
+    """Rz(theta) u."""
+    return (_sub(_mul(c, u[0]), _mul(s, u[1])), _add(_mul(s, u[0]), _mul(c, u[1])), u[2])
+
+
+def _const(v):
+    """A constant array as nested tuples of floats, with near-0 and near-+-1 entries snapped."""
+    v = np.asarray(v, dtype=float)
+    if v.ndim > 1:
+        return tuple(_const(row) for row in v)
+    snap = [next((r for r in (0.0, 1.0, -1.0) if abs(x - r) < 1e-12), float(x)) for x in v]
+    return tuple(snap)
 
 
 @dataclass(frozen=True)
 class RigidKernel:
-    """Numpy RNEA of a Pinocchio chain of revolute-Z joints (model angles theta, rad).
+    """Numpy RNEA of a chain of revolute-Z joints (model angles theta, rad), vectorised.
 
     Per joint j: placement rotation ``rot[j]`` (3,3) and translation ``pos[j]`` (3,) in the
     parent joint frame; mass ``mass[j]``, centre of mass ``com[j]`` and inertia about it
-    ``inertia[j]`` in joint frame j. ``comp`` = (axis index, link indices) or None.
+    ``inertia[j]`` in joint frame j (all constants, nested tuples). ``comp`` = (axis index,
+    link indices) of the weight compensation, or None.
     """
 
-    rot: np.ndarray  # (6, 3, 3)
-    pos: np.ndarray  # (6, 3)
-    mass: np.ndarray  # (6,)
-    com: np.ndarray  # (6, 3)
-    inertia: np.ndarray  # (6, 3, 3)
+    rot: tuple
+    pos: tuple
+    mass: tuple
+    com: tuple
+    inertia: tuple
     comp: tuple[int, tuple[int, ...]] | None = None
 
     @classmethod
     def from_model(cls, model: pin.Model, comp=None) -> RigidKernel:
-        rot = np.array([model.jointPlacements[j].rotation for j in range(1, 7)])
-        pos = np.array([model.jointPlacements[j].translation for j in range(1, 7)])
         ins = [model.inertias[j] for j in range(1, 7)]
         return cls(
-            rot, pos, np.array([i.mass for i in ins]), np.array([i.lever for i in ins]),
-            np.array([i.inertia for i in ins]), comp,
+            tuple(_const(model.jointPlacements[j].rotation) for j in range(1, 7)),
+            tuple(_const(model.jointPlacements[j].translation) for j in range(1, 7)),
+            tuple(float(i.mass) for i in ins),
+            tuple(_const(i.lever) for i in ins),
+            tuple(_const(i.inertia) for i in ins),
+            comp,
         )
 
     def __call__(self, th, thd, thdd, gravity: bool = True):
         """Model joint torques (6, M) for theta, theta-dot, theta-ddot (6, M) (real or complex)."""
-        c, s = np.cos(th), np.sin(th)
-        shape = th.shape[1:]
-        zero = np.zeros((3,) + shape, dtype=th.dtype)
-        w, wd = zero, zero
-        a = zero.copy()
-        a[2] = GRAVITY if gravity else 0.0
-        g = np.zeros((3,) + shape, dtype=th.dtype)
-        g[2] = GRAVITY
-        rots, ups, forces, moments = [], [], [], []
+        cos, sin = np.cos(th), np.sin(th)
+        w = wd = (0.0, 0.0, 0.0)
+        a = (0.0, 0.0, GRAVITY if gravity else 0.0)
+        up = (0.0, 0.0, GRAVITY)
+        forces, moments, ups = [], [], []
         for j in range(6):
-            p = self.pos[j]
+            c, s, rot_t = cos[j], sin[j], tuple(zip(*self.rot[j], strict=True))
             if j:
-                a = a + _cross(wd, p) + _cross(w, _cross(w, p))
-            cj, sj = c[j], s[j]
-            rot_t = self.rot[j].T
-
-            def rt(v, cj=cj, sj=sj, rot_t=rot_t):
-                u = np.tensordot(rot_t, v, 1)
-                return np.stack((cj * u[0] + sj * u[1], cj * u[1] - sj * u[0], u[2]))
-
-            wp, wdp, a = rt(w), rt(wd), rt(a)
-            w = wp + np.stack((zero[0], zero[0], thd[j]))
-            wd = wdp + np.stack((wp[1] * thd[j], -wp[0] * thd[j], thdd[j]))
-            cm = self.com[j]
-            acc = a + _cross(wd, cm) + _cross(w, _cross(w, cm))
-            inert = self.inertia[j]
-            forces.append(self.mass[j] * acc)
-            moments.append(np.tensordot(inert, wd, 1) + _cross(w, np.tensordot(inert, w, 1)))
-            rots.append((cj, sj))
+                p = self.pos[j]
+                a = _vadd(a, _cross(wd, p), _cross(w, _cross(w, p)))
+            wp = _rzt(c, s, _matvec(rot_t, w))
+            wdp = _rzt(c, s, _matvec(rot_t, wd))
+            a = _rzt(c, s, _matvec(rot_t, a))
+            w = (wp[0], wp[1], _add(wp[2], thd[j]))
+            wd = (_add(wdp[0], _mul(wp[1], thd[j])), _sub(wdp[1], _mul(wp[0], thd[j])), _add(wdp[2], thdd[j]))
+            cm, inert = self.com[j], self.inertia[j]
+            acc = _vadd(a, _cross(wd, cm), _cross(w, _cross(w, cm)))
+            forces.append(_scale(self.mass[j], acc))
+            moments.append(_vadd(_matvec(inert, wd), _cross(w, _matvec(inert, w))))
             if self.comp is not None:
-                g = rt(g)
-                ups.append(g)
+                up = _rzt(c, s, _matvec(rot_t, up))
+                ups.append(up)
         tau = np.empty_like(th)
         f = n = None
         for j in range(5, -1, -1):
             fj = forces[j]
-            nj = moments[j] + _cross(self.com[j], fj)
+            nj = _vadd(moments[j], _cross(self.com[j], fj))
             if f is not None:
-                fc, nc = self._to_parent(f, rots[j + 1], j + 1), self._to_parent(n, rots[j + 1], j + 1)
-                fj = fj + fc
-                nj = nj + nc + _cross(self.pos[j + 1], fc)
+                fc = _matvec(self.rot[j + 1], _rz(cos[j + 1], sin[j + 1], f))
+                nc = _matvec(self.rot[j + 1], _rz(cos[j + 1], sin[j + 1], n))
+                fj = _vadd(fj, fc)
+                nj = _vadd(nj, nc, _cross(self.pos[j + 1], fc))
             f, n = fj, nj
             tau[j] = n[2]
         if self.comp is not None:
-            tau[self.comp[0]] = tau[self.comp[0]] - self._static(ups, rots)
+            tau[self.comp[0]] = tau[self.comp[0]] - self._static(ups, cos, sin)
         return tau
 
-    def _to_parent(self, v, cs, j):
-        """Rotate (3, M) from joint frame j into joint frame j-1: rot[j] @ Rz(theta_j) @ v."""
-        cj, sj = cs
-        u = np.stack((cj * v[0] - sj * v[1], sj * v[0] + cj * v[1], v[2]))
-        return np.tensordot(self.rot[j], u, 1)
-
-    def _static(self, ups, rots):
-        """Static gravity torque that the compensated links cause at the compensated axis."""
+    def _static(self, ups, cos, sin):
+        """Static gravity torque (M,) that the compensated links cause at the compensated axis."""
         axis, links = self.comp
         f = n = None
         for j in range(max(links), axis - 1, -1):
-            fj = self.mass[j] * ups[j] if j in links else 0.0 * ups[j]
+            fj = _scale(self.mass[j], ups[j]) if j in links else (0.0, 0.0, 0.0)
             nj = _cross(self.com[j], fj)
             if f is not None:
-                fc, nc = self._to_parent(f, rots[j + 1], j + 1), self._to_parent(n, rots[j + 1], j + 1)
-                fj = fj + fc
-                nj = nj + nc + _cross(self.pos[j + 1], fc)
+                fc = _matvec(self.rot[j + 1], _rz(cos[j + 1], sin[j + 1], f))
+                nc = _matvec(self.rot[j + 1], _rz(cos[j + 1], sin[j + 1], n))
+                fj = _vadd(fj, fc)
+                nj = _vadd(nj, nc, _cross(self.pos[j + 1], fc))
             f, n = fj, nj
         return n[2]
 
@@ -189,6 +243,12 @@ class Dynamics:
 
     def derivatives(self, q, qd, qdd) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """dtau/dq, dtau/dqd, dtau/dqdd, each (N, 6, 6) with [k, i, j] = d tau_i / d x_j."""
+        if self.variant == "rigid":
+            return self.derivatives_reference(q, qd, qdd)  # measured fastest, see module docstring
+        return self.derivatives_complex_step(q, qd, qdd)
+
+    def derivatives_complex_step(self, q, qd, qdd) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`derivatives` by complex-step differentiation of the numpy kernel (18 directions)."""
         q, qd, qdd = self._stack(q, qd, qdd)
         n = q.shape[0]
         eye = np.eye(6)[:, None, :]  # (6, 1, 6)
@@ -264,21 +324,6 @@ def _rigid_kernel(desc: RobotDescription, model: pin.Model, compensation: bool):
 
     kernel.inner = inner
     return kernel
-
-
-def _compensation_model(desc: RobotDescription, model: pin.Model) -> pin.Model | None:
-    """A copy of ``model`` in which only the compensated links have mass (no payload)."""
-    if desc.compensation_axis is None:
-        return None
-    comp = build_model(desc, _inertia_of(model, desc))
-    for j in range(1, 7):
-        if j not in desc.compensation_links:
-            comp.inertias[j] = pin.Inertia.Zero()
-    return comp
-
-
-def _inertia_of(model, desc):
-    return model._krlopt_inertia  # set in build_dynamics
 
 
 _CACHE: dict[tuple, Dynamics] = {}

@@ -1,11 +1,12 @@
 """The Pinocchio model of a robot description: DH joints, link inertias, payload, flange.
 
-Joint i of the model is a revolute Z joint whose variable is the full DH angle theta_i (rad)
-of T_i = Rz(theta_i) Tz(d_i) Tx(a_i) Rx(alpha_i), i.e. ``radians(desc.controller_to_dh(A))``
-(that mapping already holds the table's theta offsets: theta2 = A2, theta3 = A3 - 90 deg, ...).
-Body i is expressed in joint frame i (DH frame i-1 turned by theta_i), so DH frame i = joint
-frame i * B_i with B_i = Tz(d_i) Tx(a_i) Rx(alpha_i). The ``flange`` frame is KUKA's flange
-(z out of the flange, pose A 0, B 90, C 0 at A = (0,-90,90,0,0,0)); see :data:`FLANGE_ROTATION`.
+Joint i of the model is a revolute Z joint whose variable is theta_i = ``radians(desc.
+controller_to_dh(A))`` in T_i = Rz(theta_i + theta_offset_i) Tz(d_i) Tx(a_i) Rx(alpha_i) (the
+shipped description folds the offsets into the mapping: theta2 = A2, theta3 = A3 - 90 deg,
+theta6 = A6 + 90 deg, theta_offset = 0). Body i is expressed in joint frame i (DH frame i-1
+turned by theta_i + theta_offset_i), so DH frame i = joint frame i * B_i, B_i = Tz Tx Rx.
+The ``flange`` frame is KUKA's flange (z out of the flange; pose A 0, B 90, C 0 at
+A = (0,-90,90,0,0,0)); see :data:`FLANGE_ROTATION`.
 """
 
 from __future__ import annotations
@@ -37,8 +38,15 @@ def dh_link_transform(desc: RobotDescription, i: int) -> pin.SE3:
 
 
 def joint_placements(desc: RobotDescription) -> list[pin.SE3]:
-    """Placement of joint i in the frame of joint i-1 (joint 1: in the base), 6 entries."""
-    return [pin.SE3.Identity()] + [dh_link_transform(desc, i) for i in range(5)]
+    """Placement of joint i in the frame of joint i-1 (joint 1: in the base), 6 entries.
+
+    A nonzero DH ``theta_offset`` is folded in as a fixed Rz after the parent's B_{i-1}.
+    """
+    out = []
+    for i in range(6):
+        parent = pin.SE3.Identity() if i == 0 else dh_link_transform(desc, i - 1)
+        out.append(parent * pin.SE3(_rz(np.radians(desc.theta_offset_deg[i])), np.zeros(3)))
+    return out
 
 
 def kinematic_model(desc: RobotDescription) -> pin.Model:
