@@ -1,0 +1,114 @@
+"""Find KRL programs in files and folder trees: .src/.dat pairs, .sub files, lone .dat files."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+
+@dataclass(frozen=True)
+class ProgramFiles:
+    """One program's files; ``relative`` is the .src (or lone .dat) path below ``root``."""
+
+    root: Path
+    src: Path | None
+    dat: Path | None
+    relative: Path
+
+    @property
+    def name(self) -> str:
+        return (self.src or self.dat).stem
+
+
+@dataclass
+class Discovery:
+    """What :func:`discover_all` found below the given paths (all lists sorted)."""
+
+    programs: list[ProgramFiles] = field(default_factory=list)
+    other_files: list[tuple[Path, Path]] = field(default_factory=list)  # (root, file) to copy verbatim
+    configs: list[Path] = field(default_factory=list)  # $config.dat files
+    symlinks: list[Path] = field(default_factory=list)  # not followed
+    missing: list[Path] = field(default_factory=list)  # paths that do not exist
+
+
+def _walk(root: Path, out: Discovery) -> list[Path]:
+    files: list[Path] = []
+    for dirpath, dirnames, filenames in os.walk(root, followlinks=False):
+        base = Path(dirpath)
+        for d in list(dirnames):
+            if (base / d).is_symlink():
+                out.symlinks.append(base / d)
+                dirnames.remove(d)
+        dirnames.sort()
+        for f in sorted(filenames):
+            p = base / f
+            if p.is_symlink():
+                out.symlinks.append(p)
+            else:
+                files.append(p)
+    return files
+
+
+def _group(root: Path, files: list[Path], out: Discovery) -> None:
+    by_folder: dict[Path, dict[str, dict[str, Path]]] = {}
+    for p in files:
+        suffix = p.suffix.lower()
+        if p.name.lower().endswith("$config.dat"):  # also backups flattened to R1__System__$config.dat
+            out.configs.append(p)
+            out.other_files.append((root, p))
+            continue
+        if suffix in (".src", ".dat"):
+            by_folder.setdefault(p.parent, {}).setdefault(p.stem.lower(), {})[suffix] = p
+        elif suffix == ".sub":
+            out.programs.append(ProgramFiles(root, p, None, p.relative_to(root)))
+        else:
+            out.other_files.append((root, p))
+    for folder in sorted(by_folder):
+        for _stem, pair in sorted(by_folder[folder].items()):
+            src, dat = pair.get(".src"), pair.get(".dat")
+            main = src or dat
+            out.programs.append(ProgramFiles(root, src, dat, main.relative_to(root)))
+
+
+def discover_all(paths) -> Discovery:
+    """Programs, other files, $config.dat files and symlinks below ``paths`` (files or folders).
+
+    A .src and .dat pair by stem case-insensitively in the same folder; .sub files are
+    programs without a .dat; a .dat alone is a data-only program. Symlinks are not followed.
+    """
+    out = Discovery()
+    for raw in paths:
+        path = Path(raw)
+        if path.is_symlink():
+            out.symlinks.append(path)
+            continue
+        if path.is_dir():
+            _group(path, _walk(path, out), out)
+        elif path.is_file():
+            siblings = [path]
+            if path.suffix.lower() in (".src", ".dat"):
+                want = ".dat" if path.suffix.lower() == ".src" else ".src"
+                siblings += [p for p in sorted(path.parent.iterdir())
+                             if p.suffix.lower() == want and p.stem.lower() == path.stem.lower()
+                             and not p.is_symlink() and p.is_file()]
+            _group(path.parent, siblings, out)
+        else:
+            out.missing.append(path)
+    seen: set = set()
+    programs = []
+    for prog in sorted(out.programs, key=lambda p: (str(p.root), str(p.relative))):
+        key = (prog.src, prog.dat)
+        if key not in seen:
+            seen.add(key)
+            programs.append(prog)
+    out.programs = programs
+    out.other_files = sorted(set(out.other_files))
+    out.configs = sorted(set(out.configs))
+    out.symlinks = sorted(set(out.symlinks))
+    return out
+
+
+def discover(paths) -> list[ProgramFiles]:
+    """The programs below ``paths`` in a deterministic sorted order (see :func:`discover_all`)."""
+    return discover_all(paths).programs
