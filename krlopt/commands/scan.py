@@ -1,9 +1,155 @@
-"""`krlopt scan` (placeholder until its issue lands)."""
+"""`krlopt scan PATH...`: programs, motions, flags and whether start/end are known."""
+
+from __future__ import annotations
+
+import csv
+import io
 
 import click
 
+from ..errors import KrlError, LocatedError
+from ..krl.discover import discover_all
+from ..krl.model import Aggregate, Motion, Program
+from ..krl.parse import parse_dat, parse_src
+from ._common import json_dumps
+
+_AXIS_TYPES = {"E6AXIS", "AXIS"}
+_POSE_TYPES = {"E6POS", "POS", "FRAME"}
+FIELDS = ("line", "kind", "target", "flagged", "start_known", "end_known", "end", "reason")
+
+
+def end_of(program: Program, motion: Motion) -> tuple[bool, str | None, str | None]:
+    """(end known, "axis" | "via IK" | None, reason when not known) of a motion's target."""
+    literal = motion.target_literal
+    if literal is not None:
+        return _end_of_aggregate(literal, "literal target")
+    if motion.kind.endswith("_REL"):
+        return False, None, "relative target"
+    if not motion.target:
+        return False, None, "no target"
+    decl = program.find_point(motion.target)
+    if decl is None:
+        return False, None, f"target {motion.target} is not a declared point"
+    if decl.type_name in _AXIS_TYPES:
+        return True, "axis", None
+    if decl.type_name in _POSE_TYPES:
+        return True, "via IK", None
+    if isinstance(decl.value, Aggregate):
+        return _end_of_aggregate(decl.value, f"{decl.type_name} {decl.name}")
+    return False, None, f"target {motion.target} is a {decl.type_name}, not a point"
+
+
+def _end_of_aggregate(agg: Aggregate, what: str):
+    if all(agg.number(f"A{i}") is not None for i in range(1, 7)):
+        return True, "axis", None
+    if all(agg.number(k) is not None for k in "XYZ"):
+        return True, "via IK", None
+    return False, None, f"{what} is incomplete"
+
+
+def _error_entry(exc: KrlError, path) -> dict:
+    if isinstance(exc, LocatedError):
+        entry = exc.to_dict()
+        entry["file"] = entry["file"] or str(path)
+        return entry
+    return {"file": str(path), "line": None, "column": None, "message": str(exc)}
+
+
+def scan_paths(paths, all_ptp: bool = False) -> dict:
+    """The scan document ``{"programs": [...], "errors": [...]}`` for files/folders ``paths``."""
+    found = discover_all(paths)
+    programs, errors = [], []
+    for missing in found.missing:
+        errors.append({"file": str(missing), "line": None, "column": None,
+                       "message": "no such file or folder"})
+    for files in found.programs:
+        program = None
+        if files.src is not None:
+            try:
+                program = parse_src(files.src)
+            except KrlError as exc:
+                errors.append(_error_entry(exc, files.src))
+        if files.dat is not None:
+            try:
+                dat = parse_dat(files.dat)
+            except KrlError as exc:
+                errors.append(_error_entry(exc, files.dat))
+                dat = None
+            if program is None and files.src is None:
+                program = Program(name=files.name, src=None, dat=dat)
+            elif program is not None:
+                program.dat = dat
+        if program is None:
+            continue
+        motions = []
+        for m in program.motions:
+            flagged = m.flag is not None and m.flag.options.get("skip", "false") != "true"
+            if all_ptp and m.is_ptp:
+                flagged = True
+            end_known, end, end_reason = end_of(program, m)
+            reason = m.start.reason if not m.start.known else (end_reason or "")
+            if m.start.known and end_known:
+                reason = ""
+            motions.append({"line": m.line, "kind": m.kind, "target": m.target if m.target else _literal(m),
+                            "flagged": flagged, "start_known": m.start.known, "end_known": end_known,
+                            "end": end, "reason": reason})
+        programs.append({"name": program.name, "src": str(files.src) if files.src else None,
+                         "dat": str(files.dat) if files.dat else None, "motions": motions})
+    return {"programs": programs, "errors": errors}
+
+
+def _literal(m: Motion) -> str | None:
+    if m.target_literal is None:
+        return None
+    return m.text.split(None, 1)[1].strip() if " " in m.text else None
+
+
+def _table(doc: dict) -> str:
+    rows = [("PROGRAM", "LINE", "KIND", "TARGET", "FLAG", "START", "END", "REASON")]
+    for prog in doc["programs"]:
+        for m in prog["motions"]:
+            end = m["end"] if m["end_known"] else "no"
+            rows.append((prog["name"], str(m["line"]), m["kind"], (m["target"] or "")[:32],
+                         "yes" if m["flagged"] else "", "yes" if m["start_known"] else "no", end,
+                         m["reason"]))
+    widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]) - 1)]
+    return "\n".join("  ".join(c.ljust(w) for c, w in zip(r[:-1], widths, strict=True)) + "  " + r[-1]
+                     for r in rows).rstrip() + "\n"
+
+
+def _csv(doc: dict) -> str:
+    out = io.StringIO()
+    writer = csv.writer(out, lineterminator="\n")
+    writer.writerow(("program", "src") + FIELDS)
+    for prog in doc["programs"]:
+        for m in prog["motions"]:
+            writer.writerow([prog["name"], prog["src"]] + [m[k] for k in FIELDS])
+    return out.getvalue()
+
 
 @click.command("scan")
-def command() -> None:
-    """Not implemented yet."""
-    raise click.ClickException("krlopt scan is not implemented yet")
+@click.argument("paths", nargs=-1, required=True, type=click.Path(path_type=str))
+@click.option("--all-ptp", is_flag=True, help="Select every PTP/SPTP move, not only flagged ones.")
+@click.option("--format", "fmt", type=click.Choice(["table", "json", "csv"]), default="table",
+              show_default=True, help="Output format on stdout.")
+def command(paths, all_ptp, fmt) -> None:
+    """List the programs under PATH... (files or folders), their motions, which are flagged
+    (';@krlopt' above a motion, or all PTP with --all-ptp) and whether each move's start and
+    end are known in joint space, with the reason when not. Exit 1 when some files failed.
+    """
+    doc = scan_paths(paths, all_ptp)
+    if fmt == "json":
+        click.echo(json_dumps(doc))
+    elif fmt == "csv":
+        click.echo(_csv(doc), nl=False)
+    else:
+        click.echo(_table(doc), nl=False)
+    for err in doc["errors"]:
+        where = ":".join(str(x) for x in (err["file"], err["line"], err["column"]) if x is not None)
+        click.echo(f"Error: {where}: {err['message']}", err=True)
+    if not doc["programs"]:
+        if not doc["errors"]:
+            click.echo("Error: no KRL programs found", err=True)
+        raise click.exceptions.Exit(2)
+    if doc["errors"]:
+        raise click.exceptions.Exit(1)
