@@ -1,9 +1,61 @@
-"""`krlopt review` (placeholder until its issue lands)."""
+"""`krlopt review ORIGDIR OUTDIR -o review.html`: one self-contained page to check before commissioning."""
+
+from __future__ import annotations
+
+from pathlib import Path
 
 import click
 
+from ..motion.energy import ENERGY_MODELS
+from ..pipeline import Settings
+from ._common import krl_errors_as_usage
+
 
 @click.command("review")
-def command() -> None:
-    """Not implemented yet."""
-    raise click.ClickException("krlopt review is not implemented yet")
+@click.argument("orig", type=click.Path(path_type=Path))
+@click.argument("out", type=click.Path(path_type=Path))
+@click.option("-o", "--output", "page", type=click.Path(path_type=Path, dir_okay=False), required=True,
+              help="The HTML page to write (replaced atomically).")
+@click.option("--robot", default=None, metavar="NAME|FILE",
+              help="Built-in robot name or a robot description .toml [default: kr210-r2700-2].")
+@click.option("--inertia", default=None, metavar="SET", help="Inertial data set of the robot (cad, urdf).")
+@click.option("--model", type=click.Choice(["rigid", "thesis2023"]), default="rigid", show_default=True,
+              help="Dynamics model, as used for krlopt optimize.")
+@click.option("--energy", "energy_model", type=click.Choice(ENERGY_MODELS), default="dc-bus",
+              show_default=True, help="Energy model, as used for krlopt optimize.")
+@click.option("--no-compensation", is_flag=True, help="Ignore the axis-2 weight compensation.")
+@krl_errors_as_usage
+def command(orig: Path, out: Path, page: Path, robot, inertia, model, energy_model, no_compensation) -> None:
+    """Write a review page of the via points krlopt put into OUT (compared with ORIG).
+
+    Per move: the numbers (energy before/after, saving, speed margins, peak torques, TCP
+    deviation), plots (axis angles, speeds against their limits, power) and the diff of its
+    files; then changes without a recognised via point and failures. The page has no remote
+    assets (inline CSS and SVG), so it opens on an offline PC. Exit 2 when there is nothing
+    to review or a folder does not exist.
+    """
+    from .. import __version__
+    from ..emit.write import write_atomic
+    from ..report.review import collect_review, render_review, totals
+
+    for root, name in ((orig, "ORIGDIR"), (out, "OUTDIR")):
+        if not root.is_dir():
+            raise click.UsageError(f"{name} {root}: no such folder")
+    settings = Settings(robot=robot, inertia=inertia, model=model, energy_model=energy_model,
+                        compensation=not no_compensation)
+    data = collect_review(orig, out, settings)
+    if not data.moves and not data.diffs and not data.failed:
+        raise click.UsageError(f"nothing to review: {out} has no changes against {orig}")
+    data.meta["version"] = __version__
+    html = render_review(data.moves, data.diffs, data.meta, other_moves=data.other_moves, failed=data.failed)
+    write_atomic(page, html.encode("utf-8"))
+    t = totals(data.moves)
+    click.echo(str(page))
+    click.echo(f"{t['moves']} via point(s) in {len(data.diffs)} changed file(s): {t['before_j']:.1f} J -> "
+               f"{t['after_j']:.1f} J, saving {t['saving_j']:.1f} J ({t['saving_pct']:.1f} %); "
+               f"{len(data.failed)} failed", err=True)
+    for error in data.failed:
+        where = ":".join(str(x) for x in (error.get("file"), error.get("line"), error.get("column")) if x)
+        click.echo(f"Error: {where}: {error.get('message')}", err=True)
+    if data.failed:
+        raise click.exceptions.Exit(1)

@@ -1,0 +1,363 @@
+"""The review page: krlopt's via points, their numbers, plots and diffs in one HTML file.
+
+Two stages with records between them:
+
+- :func:`collect_review` reads an original and an output tree, runs the pipeline in dry-run
+  mode on the changed output programs (it recognises krlopt's own via points and reports the
+  energy of the original path and of the path with the via), and re-simulates each move for
+  the plots -> :class:`ReviewData`.
+- :func:`render_review` turns :class:`ReviewMove` records, file diffs and metadata into one
+  self-contained HTML page (inline CSS and SVG, nothing remote); it is pure, so it is tested
+  with hand-made records.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import KrlError, OutputError
+from ..results import MoveResult
+from .diff import FileDiff, tree_diff
+
+AXES = tuple(f"a{i}" for i in range(1, 7))
+RESIM_TOLERANCE = 0.005  # relative energy difference above which a move gets a note
+_WORD = re.compile(r"[A-Za-z_$][A-Za-z0-9_$]*")
+_PDAT_ACT = re.compile(r"PDAT_ACT\s*=\s*([A-Za-z_$][A-Za-z0-9_$]*)", re.IGNORECASE)
+
+
+@dataclass
+class MoveCurves:
+    """Sampled curves of one move, before (original) and after (with the via). N samples."""
+
+    t: np.ndarray  # (N,) [s]
+    q_before: np.ndarray  # (N, 6) [deg]
+    q_after: np.ndarray  # (N, 6) [deg]
+    qd_before: np.ndarray  # (N, 6) [deg/s]
+    qd_after: np.ndarray  # (N, 6) [deg/s]
+    speed_limit_deg_s: np.ndarray  # (6,) limit x VEL %
+    power_before: np.ndarray  # (N,) summed over the axes [W]
+    power_after: np.ndarray  # (N,) [W]
+
+    @classmethod
+    def from_simulations(cls, before, after) -> MoveCurves:
+        """From two :class:`~krlopt.motion.simulate.Simulation` on the same time grid."""
+        return cls(before.t, before.q, after.q, before.qd, after.qd, np.asarray(after.speed_limit_deg_s),
+                   before.power.sum(axis=1), after.power.sum(axis=1))
+
+
+@dataclass
+class ReviewMove:
+    """One move krlopt gave a via point, with everything the page shows. Tuples are (6,)."""
+
+    program: str
+    file: str  # the program's .src, relative
+    line: int
+    point: str | None  # the move's target
+    via_name: str
+    energy_model: str
+    duration_s: float
+    energy_before_j: float
+    energy_after_j: float
+    start_deg: tuple[float, ...]
+    via_deg: tuple[float, ...]
+    end_deg: tuple[float, ...]
+    speed_limit_deg_s: tuple[float, ...]
+    peak_speed_before_deg_s: tuple[float, ...]
+    peak_speed_after_deg_s: tuple[float, ...]
+    torque_limit_nm: tuple[float, ...]
+    peak_torque_before_nm: tuple[float, ...]
+    peak_torque_after_nm: tuple[float, ...]
+    max_tcp_deviation_mm: float | None = None
+    files: tuple[str, ...] = ()  # the program's files (relative), whose diff hunks are shown
+    curves: MoveCurves | None = None
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def saving_j(self) -> float:
+        return self.energy_before_j - self.energy_after_j
+
+    @property
+    def saving_pct(self) -> float:
+        return 100.0 * self.saving_j / self.energy_before_j if self.energy_before_j > 0 else 0.0
+
+    def speed_margins(self, after: bool = True) -> np.ndarray:
+        """Limit - peak speed per axis (6,) [deg/s]."""
+        peak = self.peak_speed_after_deg_s if after else self.peak_speed_before_deg_s
+        return np.asarray(self.speed_limit_deg_s) - np.asarray(peak)
+
+    @property
+    def speed_margin_before_deg_s(self) -> float:
+        return float(self.speed_margins(False).min())
+
+    @property
+    def speed_margin_after_deg_s(self) -> float:
+        return float(self.speed_margins(True).min())
+
+    @property
+    def torque_use_after_pct(self) -> float:
+        """Highest peak torque as a share of its axis' limit [%]."""
+        return float((100.0 * np.asarray(self.peak_torque_after_nm) / np.asarray(self.torque_limit_nm)).max())
+
+
+@dataclass
+class ReviewData:
+    """What :func:`collect_review` found: the moves, the diffs, what else changed or failed."""
+
+    moves: list[ReviewMove]
+    diffs: list[FileDiff]
+    other_moves: list[MoveResult] = field(default_factory=list)  # flagged, without a via point
+    failed: list[dict] = field(default_factory=list)  # {"file", "line", "column", "message"}
+    meta: dict = field(default_factory=dict)
+
+
+def _axes(d: dict | None) -> tuple[float, ...]:
+    return tuple(float(d[k]) for k in AXES)
+
+
+def _tcp_deviation_mm(desc, before, after) -> float | None:
+    """Max distance [mm] between the TCP paths of the two simulations, sample by sample."""
+    try:
+        return float(np.linalg.norm(after.tcp_mm(desc) - before.tcp_mm(desc), axis=1).max())
+    except (ImportError, KrlError):
+        return None
+
+
+def review_move(record: MoveResult, before, after, desc, files: tuple[str, ...] = ()) -> ReviewMove:
+    """A :class:`ReviewMove` from a pipeline record and its two simulations (original, with via).
+
+    Energies are the record's (the pipeline's numbers) when present, else the simulations'.
+    """
+    e_before = record.energy_initial_j if record.energy_initial_j is not None else before.energy_j
+    e_after = record.energy_optimized_j if record.energy_optimized_j is not None else after.energy_j
+    dev = _tcp_deviation_mm(desc, before, after)
+    move = ReviewMove(
+        program=record.program, file=record.file, line=record.line, point=record.point,
+        via_name=record.via_name or "", energy_model=record.energy_model, duration_s=after.duration_s,
+        energy_before_j=float(e_before), energy_after_j=float(e_after),
+        start_deg=tuple(map(float, after.start_deg)), via_deg=tuple(map(float, after.via_deg)),
+        end_deg=tuple(map(float, after.end_deg)),
+        speed_limit_deg_s=tuple(map(float, after.speed_limit_deg_s)),
+        peak_speed_before_deg_s=tuple(map(float, before.peak_speed_deg_s)),
+        peak_speed_after_deg_s=tuple(map(float, after.peak_speed_deg_s)),
+        torque_limit_nm=tuple(map(float, desc.torque_nm)),
+        peak_torque_before_nm=tuple(map(float, before.peak_torque_nm)),
+        peak_torque_after_nm=tuple(map(float, after.peak_torque_nm)),
+        max_tcp_deviation_mm=dev if dev is not None else record.max_tcp_deviation_mm,
+        files=files or (record.file,),
+        curves=MoveCurves.from_simulations(before, after),
+    )
+    for label, mine, theirs in (("before", before.energy_j, e_before), ("after", after.energy_j, e_after)):
+        if theirs and abs(mine - theirs) > RESIM_TOLERANCE * abs(theirs):
+            move.notes.append(f"re-simulated energy {label} ({mine:.1f} J) differs from the pipeline's "
+                              f"({theirs:.1f} J): plots may lack the payload or tool")
+    return move
+
+
+# ---------------------------------------------------------------- diff hunks per move
+
+
+@dataclass
+class Hunk:
+    """One ``@@`` hunk of a file's unified diff (or the whole text of a diff without hunks)."""
+
+    path: str
+    lines: list[str]
+
+    @property
+    def words(self) -> set[str]:
+        return {w.upper() for line in self.lines for w in _WORD.findall(line)}
+
+
+def split_hunks(diff: FileDiff) -> list[Hunk]:
+    """The hunks of one file diff, header lines dropped; a binary diff is one pseudo-hunk."""
+    if diff.binary or "@@" not in diff.diff:
+        text = diff.diff or f"Binary files a/{diff.path} and b/{diff.path} differ"
+        return [Hunk(diff.path, text.splitlines())]
+    hunks: list[Hunk] = []
+    for line in diff.diff.splitlines():
+        if line.startswith("@@"):
+            hunks.append(Hunk(diff.path, [line]))
+        elif hunks:
+            hunks[-1].lines.append(line)
+    return hunks
+
+
+def _claims(move: ReviewMove, hunk: Hunk, names: set[str]) -> bool:
+    return hunk.path in move.files and bool(hunk.words & names)
+
+
+def assign_hunks(moves: list[ReviewMove], diffs: list[FileDiff]) -> tuple[list[list[Hunk]], list[Hunk]]:
+    """Hunks per move (those of its files naming its via point or the via's PDAT), and the rest."""
+    hunks = [h for d in diffs for h in split_hunks(d)]
+    per_move: list[list[Hunk]] = []
+    claimed: set[int] = set()
+    for move in moves:
+        v = move.via_name.upper()
+        names = {v, "X" + v, "F" + v} if v else set()
+        mine = [i for i, h in enumerate(hunks) if _claims(move, h, names)]
+        pdats = {m.upper() for i in mine for line in hunks[i].lines for m in _PDAT_ACT.findall(line)}
+        if pdats:
+            mine = [i for i, h in enumerate(hunks) if _claims(move, h, names | pdats)]
+        claimed.update(mine)
+        per_move.append([hunks[i] for i in mine])
+    return per_move, [h for i, h in enumerate(hunks) if i not in claimed]
+
+
+def _diff_kind(line: str) -> str:
+    if line.startswith("@@"):
+        return "hunk"
+    if line.startswith("+"):
+        return "add"
+    if line.startswith("-"):
+        return "del"
+    return "ctx"
+
+
+def _hunk_view(h: Hunk) -> dict:
+    return {"path": h.path, "lines": [(_diff_kind(x), x) for x in h.lines]}
+
+
+# ---------------------------------------------------------------- rendering
+
+
+def _num(value, digits: int = 1) -> str:
+    if value is None:
+        return "-"
+    value = float(value)
+    if not np.isfinite(value):
+        return "-"
+    return f"{value:.{digits}f}"
+
+
+def _environment():
+    from jinja2 import Environment, FileSystemLoader, StrictUndefined, select_autoescape
+
+    from ..resources import template_dir
+
+    env = Environment(loader=FileSystemLoader(str(template_dir())),
+                      autoescape=select_autoescape(["html", "html.j2"], default_for_string=True),
+                      undefined=StrictUndefined, trim_blocks=True, lstrip_blocks=True)
+    env.filters["num"] = _num
+    return env
+
+
+def _figures(move: ReviewMove, index: int) -> list[str]:
+    if move.curves is None:
+        return []
+    from .plots import angles_svg, power_svg, speeds_svg
+
+    return [fn(move.curves, f"m{index}{tag}") for fn, tag in
+            ((angles_svg, "q"), (speeds_svg, "v"), (power_svg, "p"))]
+
+
+def totals(moves: list[ReviewMove]) -> dict:
+    """Energy before/after/saving over all moves [J] and the saving in % of before."""
+    before = sum(m.energy_before_j for m in moves)
+    after = sum(m.energy_after_j for m in moves)
+    return {"moves": len(moves), "before_j": before, "after_j": after, "saving_j": before - after,
+            "saving_pct": 100.0 * (before - after) / before if before > 0 else 0.0}
+
+
+def _axis_rows(m: ReviewMove) -> list[dict]:
+    margins = m.speed_margins(True)
+    return [{
+        "name": f"A{k + 1}", "start": m.start_deg[k], "via": m.via_deg[k], "end": m.end_deg[k],
+        "speed_before": m.peak_speed_before_deg_s[k], "speed_after": m.peak_speed_after_deg_s[k],
+        "speed_limit": m.speed_limit_deg_s[k], "margin": margins[k],
+        "torque_before": m.peak_torque_before_nm[k], "torque_after": m.peak_torque_after_nm[k],
+        "torque_limit": m.torque_limit_nm[k],
+    } for k in range(6)]
+
+
+def render_review(moves: list[ReviewMove], diffs: list[FileDiff], meta: dict, *,
+                  other_moves: list[MoveResult] = (), failed: list[dict] = ()) -> str:
+    """The review page as HTML text: summary, one section per move, unrecognised changes, failures.
+
+    ``meta`` holds free ``label -> value`` pairs shown in the header (folders, robot, models).
+    Plots are drawn from each move's ``curves`` (none when it is None).
+    """
+    from markupsafe import Markup
+
+    per_move, unclaimed = assign_hunks(moves, diffs)
+    claimed_files = {h.path for hunks in per_move for h in hunks}
+    unrecognised = [_hunk_view(h) for h in unclaimed]
+    views = []
+    for i, (move, hunks) in enumerate(zip(moves, per_move, strict=True), start=1):
+        views.append({
+            "index": i, "m": move, "hunks": [_hunk_view(h) for h in hunks],
+            "figures": [Markup(svg) for svg in _figures(move, i)],
+            "axes": _axis_rows(move),
+        })
+    template = _environment().get_template("review.html.j2")
+    return template.render(moves=views, totals=totals(moves), meta=meta, unrecognised=unrecognised,
+                           unrecognised_files=sorted({h.path for h in unclaimed} - claimed_files),
+                           other_moves=list(other_moves), failed=list(failed),
+                           changed_files=len(diffs))
+
+
+# ---------------------------------------------------------------- collecting from two trees
+
+
+def _program_context(job, record: MoveResult):
+    """VEL %, tool and load of a move as the pipeline sees them; (100, None, None) if unknown."""
+    try:
+        from ..jointspace import motion_context
+        from ..krl import load_config, parse_program
+
+        program = parse_program(job.src, job.dat)
+        motion = next(m for m in program.motions if m.line == record.line)
+        config = load_config(job.config) if job.config else None
+        ctx = motion_context(program, motion, config)
+        return (motion.vel_percent or 100.0), ctx.tool, ctx.load
+    except (ImportError, KrlError, StopIteration):
+        return 100.0, None, None
+
+
+def collect_review(orig: Path | str, out: Path | str, settings) -> ReviewData:
+    """Recognise krlopt's via points in the changed programs of ``out`` and simulate them.
+
+    ``settings`` is a :class:`krlopt.pipeline.Settings` (robot, models); it is run as a dry
+    run. Raises :class:`~krlopt.errors.OutputError` when a folder does not exist.
+    """
+    from ..batch import collect_inputs, program_jobs
+    from ..motion.simulate import simulate
+    from ..pipeline import process_program
+    from ..robot.dynamics import build_dynamics
+
+    orig, out = Path(orig), Path(out)
+    for root in (orig, out):
+        if not root.is_dir():
+            raise OutputError(f"{root}: no such folder")
+    diffs = tree_diff(orig, out)
+    changed = {d.path for d in diffs if d.status != "removed"}
+    warnings: list[str] = []
+    jobs = [j for j in program_jobs(collect_inputs([out], warnings), [out], None)
+            if {j.src_rel, j.dat_rel} & changed]
+    dry = replace(settings, dry_run=True, update=False)
+    data = ReviewData(moves=[], diffs=diffs, meta={"original": str(orig), "output": str(out),
+                                                   "energy model": settings.energy_model,
+                                                   "dynamics model": settings.model,
+                                                   "robot": settings.robot or "kr210-r2700-2"})
+    for job in jobs:
+        outcome = process_program(job, dry)
+        data.failed.extend(f.error for f in outcome.files if f.error)
+        files = tuple(r for r in (job.src_rel, job.dat_rel) if r)
+        for record in outcome.moves:
+            if not (record.via_name and record.via and record.start and record.end and record.duration_s):
+                data.other_moves.append(record)
+                continue
+            vel, tool, load = _program_context(job, record)
+            dyn = build_dynamics(settings.robot, inertia=settings.inertia, payload=load,
+                                 compensation=settings.compensation, model=settings.model)
+            args = (_axes(record.start), _axes(record.end))
+            kw = dict(duration=record.duration_s, step=settings.step_s, energy_model=record.energy_model,
+                      vel_percent=vel, tool=tool)
+            before = simulate(dyn, *args, None, **kw)
+            after = simulate(dyn, *args, _axes(record.via), **kw)
+            data.moves.append(review_move(record, before, after, dyn.desc, files))
+    data.meta["warnings"] = "; ".join(warnings) if warnings else ""
+    return data
