@@ -219,9 +219,9 @@ def _solve_dh6(desc: RobotDescription, t06: np.ndarray, hint_deg: np.ndarray) ->
             for sigma in (1.0, -1.0) if sin_abs > _SINGULAR else (1.0,):
                 if sin_abs > _SINGULAR:
                     theta4 = np.arctan2(sigma * v[1], sigma * v[0])
-                else:
-                    theta4 = hint[3]
-                theta5 = np.arctan2(s5 * sigma * sin_abs, cos5)
+                    theta5 = np.arctan2(s5 * sigma * sin_abs, cos5)
+                else:  # axes 4 and 6 in line: keep A4 from the hint, A5 exactly 0 (or 180)
+                    theta4, theta5 = hint[3], np.arccos(np.sign(cos5))
                 m = _rot_x(alpha[3]) @ _rot_z(theta5) @ _rot_x(alpha[4])
                 n = m.T @ _rot_z(theta4).T @ r36
                 theta6 = np.arctan2(n[1, 0], n[0, 0])
@@ -302,12 +302,14 @@ def inverse(desc: RobotDescription, pose, tool=None, base=None, s=None, t=None, 
         if len(base_solutions) == 0:
             raise UnreachableError(f"pose {what} is out of reach of {desc.name}")
         status, _ = status_turn(desc, base_solutions)
-        matching = base_solutions[status == (int(s) & 7)]
+        # at A5 = 0 (wrist singular) either sign of A5 is the same pose: ignore S bit 2 there
+        care = np.where(np.abs(base_solutions[:, 4]) < 1e-9, 3, 7)
+        matching = base_solutions[((status ^ int(s)) & care) == 0]
         if len(matching) == 0:
             known = ", ".join(str(v) for v in sorted(set(status.tolist())))
             raise UnreachableError(f"pose {what}: no solution with S {s} (reachable with S {known})")
         axes = _apply_turn(matching[0], int(t))
-        if (axes[4] < 0.0) != bool(int(s) & 4):
+        if (axes[4] < 0.0) != bool(int(s) & 4) and abs(axes[4]) >= 1e-9:
             raise UnreachableError(f"pose {what}: S {s} and T {t} disagree on the sign of A5")
         desc.check_axes(axes, what=f"pose {what} with S {s}, T {t}: {_fmt_axes(axes)}")
         return axes
@@ -330,6 +332,8 @@ def _apply_turn(axes: np.ndarray, turn: int) -> np.ndarray:
     out = axes.copy()
     for i in range(6):
         negative = bool(turn >> i & 1)
+        if abs(out[i]) < 1e-9:  # an axis at 0 (e.g. A5 at the wrist singularity) has no sign
+            continue
         if negative and out[i] >= 0.0:
             out[i] -= 360.0
         elif not negative and out[i] < 0.0:

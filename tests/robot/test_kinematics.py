@@ -1,0 +1,246 @@
+"""Forward/inverse kinematics and Status/Turn against the vendor URDF and domain.md figures."""
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from krlopt.errors import AxisRangeError, RobotError, UnreachableError
+from krlopt.robot import kinematics as kin
+from krlopt.robot.description import load_robot
+from krlopt.robot.frames import frame_to_matrix, invert
+
+from .urdf_reference import UrdfArm, agrees_with_urdf, kinematic_description
+
+HOME = np.array([0.0, -90.0, 90.0, 0.0, 0.0, 0.0])
+
+
+@pytest.fixture(scope="module")
+def arm(reference_robots_dir):
+    return UrdfArm(reference_robots_dir)
+
+
+@pytest.fixture(scope="module")
+def robot(arm, tmp_path_factory):
+    return kinematic_description(arm, tmp_path_factory.mktemp("robot"))
+
+
+def _random_axes(desc, n, seed):
+    return np.random.default_rng(seed).uniform(desc.axis_min_deg, desc.axis_max_deg, (n, 6))
+
+
+def _regular(desc, axes):
+    """Configurations away from the wrist, elbow and shoulder singularities."""
+    wc = kin.wrist_centres(desc, axes)
+    return axes[
+        (np.abs(axes[:, 4]) > 1.0)
+        & (np.abs(axes[:, 2] - desc.a3_stretched_deg) > 1.0)
+        & (np.hypot(wc[:, 0], wc[:, 1]) > 50.0)
+    ]
+
+
+def _matrix(x, y, z, a, b, c):
+    m = np.eye(4)
+    m[:3, :3] = Rotation.from_euler("ZYX", [a, b, c], degrees=True).as_matrix()
+    m[:3, 3] = (x, y, z)
+    return m
+
+
+# --- the data file itself ---------------------------------------------------------------------
+
+
+def test_shipped_description_matches_urdf(arm):
+    """robots/kr210-r2700-2.toml must give the URDF's flange frame (see urdf_reference.PROPOSED_FIX)."""
+    shipped = load_robot()
+    home = kin.flange_positions(shipped, HOME[None])[0]
+    assert agrees_with_urdf(shipped, arm), (
+        f"shipped mapping puts the flange at {home.round(3).tolist()} mm at A = (0,-90,90,0,0,0), "
+        "URDF: (1765, 0, 1910) with identity orientation; needs mapping sign A6 -1 and "
+        "kinematics.flange_abc_deg = [90, -90, 0]"
+    )
+
+
+def test_opw_parameters_agree_with_dh_table(robot):
+    opw = robot.opw_mm
+    assert opw["a1"] == pytest.approx(robot.a_m[0] * 1000)
+    assert opw["c1"] == pytest.approx(robot.d_m[0] * 1000)
+    assert opw["c2"] == pytest.approx(robot.a_m[1] * 1000)
+    assert abs(opw["a2"]) == pytest.approx(robot.a_m[2] * 1000)
+    assert opw["c3"] == pytest.approx(abs(robot.d_m[3]) * 1000)
+    assert opw["c4"] == pytest.approx(robot.d_m[5] * 1000)
+    assert opw["b"] == 0.0
+
+
+def test_a3_stretched_puts_wrist_centre_on_the_a2_a3_line(robot):
+    axes = np.array([[0.0, -60.0, robot.a3_stretched_deg, 0.0, 0.0, 0.0]])
+    theta = kin.dh_theta(robot, axes)
+    shoulder = kin._chain(robot, theta, upto=1)[0, :3, 3]
+    elbow = kin._chain(robot, theta, upto=2)[0, :3, 3]
+    wc = kin.wrist_centres(robot, axes)[0]
+    u, v = elbow - shoulder, wc - elbow
+    angle = np.degrees(np.arctan2(np.linalg.norm(np.cross(u, v)), u @ v))
+    assert angle < 1e-3  # a3_stretched_deg is given to 3 decimals
+
+
+# --- forward ----------------------------------------------------------------------------------
+
+
+def test_flange_at_home_is_the_domain_figure(robot):
+    pose = kin.forward(robot, HOME)
+    assert (pose.x, pose.y, pose.z) == pytest.approx((1765.0, 0.0, 1910.0), abs=1e-9)
+    assert (pose.s, pose.t) == (2, 2)
+
+
+def test_forward_equals_urdf_flange(robot, arm):
+    axes = _random_axes(robot, 1000, seed=1)
+    ours = kin.flange_matrices(robot, axes)
+    ref = np.array([arm.flange(np.radians(a)) for a in axes])
+    assert np.abs(ours[:, :3, 3] / 1000.0 - ref[:, :3, 3]).max() < 1e-9  # m
+    assert np.abs(ours[:, :3, :3] - ref[:, :3, :3]).max() < 1e-9
+
+
+def test_axis_directions_as_domain_md_says(robot):
+    base = kin.forward(robot, HOME)
+    turned = kin.forward(robot, HOME + [10, 0, 0, 0, 0, 0])
+    assert turned.y < base.y  # A1 > 0 turns clockwise seen from above
+    assert kin.forward(robot, HOME + [0, 10, 0, 0, 0, 0]).z < base.z  # A2 > 0 lowers the arm
+    assert kin.forward(robot, HOME + [0, 0, 10, 0, 0, 0]).z < base.z  # A3 > 0 lowers the arm
+    assert kin.forward(robot, HOME + [0, 0, 0, 0, 10, 0]).z < base.z  # A5 > 0 tilts the flange down
+
+
+def test_vectorised_positions_equal_single_forward(robot):
+    tool = (12.0, -30.0, 250.0, 10.0, 80.0, -5.0)
+    axes = _random_axes(robot, 50, seed=2)
+    flange = kin.flange_positions(robot, axes)
+    tcp = kin.tcp_positions(robot, axes, tool=tool)
+    assert flange.shape == tcp.shape == (50, 3)
+    for a, f, t in zip(axes, flange, tcp, strict=True):
+        p, q = kin.forward(robot, a), kin.forward(robot, a, tool=tool)
+        assert np.allclose(f, (p.x, p.y, p.z), atol=1e-9)
+        assert np.allclose(t, (q.x, q.y, q.z), atol=1e-9)
+
+
+def test_tool_and_base_compose_by_hand(robot, arm):
+    tool = (40.0, -15.0, 310.0, 0.0, 90.0, 0.0)
+    base = (1500.0, -700.0, 300.0, 30.0, 0.0, -5.0)
+    axes = np.array([12.0, -75.0, 100.0, 40.0, 35.0, -60.0])
+    flange = arm.flange(np.radians(axes))
+    flange[:3, 3] *= 1000.0
+    expected = np.linalg.inv(_matrix(*base)) @ flange @ _matrix(*tool)
+    got = kin.forward_matrix(robot, axes, tool=tool, base=base)
+    assert np.abs(got - expected).max() < 1e-9
+    pose = kin.forward(robot, axes, tool=tool, base=base)
+    assert np.abs(frame_to_matrix((pose.x, pose.y, pose.z, pose.a, pose.b, pose.c)) - expected).max() < 1e-9
+
+
+# --- Status and Turn --------------------------------------------------------------------------
+
+
+def _reference_status_turn(robot, arm, axes):
+    """S and T from domain.md §2, with the wrist centre from the URDF (flange - c4 · normal)."""
+    f = arm.flange(np.radians(axes))
+    wc = f[:3, 3] * 1000.0 - robot.opw_mm["c4"] * f[:3, 0]  # URDF flange x: out of the flange
+    a1 = np.radians(axes[0])
+    x_turned = wc[0] * np.cos(a1) - wc[1] * np.sin(a1)  # A1 > 0 turns clockwise
+    s = (x_turned < 0) * 1 + (axes[2] >= robot.a3_stretched_deg) * 2 + (axes[4] < 0) * 4
+    t = sum(1 << i for i in range(6) if axes[i] < 0)
+    return int(s), int(t)
+
+
+def test_status_turn_definition(robot, arm):
+    axes = _random_axes(robot, 2000, seed=3)
+    s, t = kin.status_turn(robot, axes)
+    ref = np.array([_reference_status_turn(robot, arm, a) for a in axes])
+    assert np.array_equal(s, ref[:, 0])
+    assert np.array_equal(t, ref[:, 1])
+    assert set(s.tolist()) == set(range(8))  # every bit occurs both ways
+    assert kin.status_turn(robot, [0, -90, 90, 0, 30, 0]) == (2, 2)
+    assert kin.status_turn(robot, [0, -90, 90, 0, -30, 0]) == (6, 18)
+
+
+# --- inverse ----------------------------------------------------------------------------------
+
+
+def test_inverse_round_trip_with_status_turn(robot):
+    axes = _regular(robot, _random_axes(robot, 11000, seed=4))
+    assert len(axes) >= 10000
+    axes = axes[:10000]
+    mats = kin.forward_matrix(robot, axes)
+    s, t = kin.status_turn(robot, axes)
+    back = np.array([kin.inverse(robot, m, s=si, t=ti) for m, si, ti in zip(mats, s, t, strict=True)])
+    assert np.abs(back - axes).max() < 1e-6
+    s2, t2 = kin.status_turn(robot, back)
+    assert np.array_equal(s2, s) and np.array_equal(t2, t)
+
+
+def test_inverse_takes_s_and_t_from_the_pose(robot):
+    axes = np.array([-53.8, -70.34, 98.82, -69.87, -58.7, 55.7])  # thesis move start
+    pose = kin.forward(robot, axes)
+    assert np.allclose(kin.inverse(robot, pose), axes, atol=1e-9)
+    # the KUKA "absolutely accurate" bit 4 of S is ignored
+    assert np.allclose(kin.inverse(robot, pose, s=pose.s | 16), axes, atol=1e-9)
+
+
+def test_inverse_all_solutions_reach_the_pose(robot):
+    axes = _regular(robot, _random_axes(robot, 300, seed=5))
+    counts = []
+    for a in axes:
+        target = kin.forward_matrix(robot, a)
+        sols = kin.inverse_all(robot, target)
+        counts.append(len(sols))
+        assert np.abs(kin.forward_matrix(robot, sols) - target).max() < 1e-6
+        assert np.min(np.abs(sols - a).max(axis=1)) < 1e-6  # the original is among them
+        assert np.all(sols >= robot.axis_min_deg - 1e-9) and np.all(sols <= robot.axis_max_deg + 1e-9)
+        s, t = kin.status_turn(robot, sols)
+        assert len(set(zip(s.tolist(), t.tolist(), strict=True))) == len(sols)  # S/T tell them apart
+    assert max(counts) >= 8
+
+
+def test_inverse_with_tool_and_base(robot):
+    tool = (40.0, -15.0, 310.0, 0.0, 90.0, 0.0)
+    base = (1500.0, -700.0, 300.0, 30.0, 0.0, -5.0)
+    axes = np.array([12.0, -75.0, 100.0, 40.0, 35.0, -60.0])
+    pose = kin.forward(robot, axes, tool=tool, base=base)
+    assert np.allclose(kin.inverse(robot, pose, tool=tool, base=base), axes, atol=1e-7)
+
+
+def test_inverse_nearest_without_status_turn(robot):
+    axes = np.array([20.0, -100.0, 120.0, 150.0, 40.0, -200.0])
+    pose = kin.forward(robot, axes)
+    plain = kin.Pose(pose.x, pose.y, pose.z, pose.a, pose.b, pose.c)
+    assert np.allclose(kin.inverse(robot, plain, near=axes + 3.0), axes, atol=1e-7)
+    # the A6 - 360 branch... and the A4 - 360 one are picked by a nearer start
+    other = axes + [0, 0, 0, -360, 0, 360]
+    assert np.allclose(kin.inverse(robot, plain, near=other + 3.0), other, atol=1e-7)
+    with pytest.raises(RobotError, match="solutions"):
+        kin.inverse(robot, plain)
+
+
+def test_wrist_singularity_still_reaches_the_pose(robot):
+    axes = np.array([10.0, -80.0, 95.0, 30.0, 0.0, 20.0])
+    target = kin.forward_matrix(robot, axes)
+    for s, t in ((2, 2), (6, 18)):  # A5 = 0 has no sign: both wrist S bits name this pose
+        got = kin.inverse(robot, target, s=s, t=t, near=axes)
+        assert np.abs(kin.forward_matrix(robot, got) - target).max() < 1e-6
+        assert got[3] == pytest.approx(axes[3])  # A4 kept from `near`
+
+
+def test_unreachable_pose_raises(robot):
+    with pytest.raises(UnreachableError, match="out of reach"):
+        kin.inverse(robot, kin.Pose(5000.0, 0.0, 1000.0, 0.0, 90.0, 0.0, s=2, t=2))
+    with pytest.raises(UnreachableError, match="X 5000"):
+        kin.inverse_all(robot, kin.Pose(5000.0, 0.0, 1000.0, 0.0, 90.0, 0.0))
+
+
+def test_turn_outside_the_axis_range_raises(robot):
+    axes = np.array([100.0, -80.0, 95.0, 30.0, 40.0, 20.0])
+    pose = kin.forward(robot, axes)
+    with pytest.raises(AxisRangeError, match="A1 -260"):
+        kin.inverse(robot, pose, t=pose.t | 1)  # A1 negative: -260, outside +-185
+
+
+def test_frames_and_inverse_agree_on_base_inverse(robot):
+    base = (100.0, 200.0, 0.0, 90.0, 0.0, 0.0)
+    axes = np.array([-30.0, -60.0, 80.0, 10.0, 60.0, 0.0])
+    in_base = kin.forward_matrix(robot, axes, base=base)
+    assert np.abs(frame_to_matrix(base) @ in_base - kin.flange_matrices(robot, axes)).max() < 1e-9
+    assert np.abs(invert(in_base) @ in_base - np.eye(4)).max() < 1e-12
