@@ -30,7 +30,8 @@ class PinStandIn:
         self.data = self.model.createData()
 
     def torques(self, q, qd, qdd):
-        return np.array([pin.rnea(self.model, self.data, a, b, c) for a, b, c in zip(q, qd, qdd)])
+        rows = zip(q, qd, qdd, strict=True)
+        return np.array([pin.rnea(self.model, self.data, a, b, c) for a, b, c in rows])
 
     def gravity(self, q):
         return np.array([pin.computeGeneralizedGravity(self.model, self.data, a) for a in q])

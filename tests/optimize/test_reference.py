@@ -41,9 +41,8 @@ def test_gradient_through_jvp_matches_finite_differences(dyn):
     fd = np.array([(p.objective(via + h * e) - p.objective(via - h * e)) / (2 * h) for e in np.eye(6)])
     assert np.allclose(g, fd, rtol=1e-5, atol=1e-5 * np.abs(fd).max())
     jac = p.torque_constraint_jacobian(via)
-    fdj = np.stack(
-        [(p.torque_constraint(via + h * e) - p.torque_constraint(via - h * e)) / (2 * h) for e in np.eye(6)], -1
-    )
+    con = p.torque_constraint
+    fdj = np.stack([(con(via + h * e) - con(via - h * e)) / (2 * h) for e in np.eye(6)], -1)
     assert np.allclose(jac, fdj, atol=1e-7)
 
 

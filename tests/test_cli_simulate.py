@@ -1,0 +1,86 @@
+"""`krlopt simulate` through click's CliRunner: JSON contract, errors, plot, --optimize."""
+
+import json
+
+import pytest
+from click.testing import CliRunner
+
+from krlopt.cli import cli
+
+pytest.importorskip("krlopt.robot.dynamics")
+
+START = "{A1 -53.8,A2 -70.34,A3 98.82,A4 -69.87,A5 -58.7,A6 55.7}"
+END = "{A1 -7.61,A2 -119.27,A3 88.49,A4 10.27,A5 32.41,A6 -10.19}"
+
+
+def run(*args):
+    return CliRunner().invoke(cli, ["simulate", "--start", START, "--end", END, *args])
+
+
+def test_json_contract_and_reference_energy():
+    res = run("--duration", "1.2", "--format", "json")
+    assert res.exit_code == 0, res.output
+    doc = json.loads(res.stdout)
+    for key in ("energy_j", "duration_s", "samples", "speed_margin_min_deg_s"):
+        assert isinstance(doc[key], (int, float))
+    for key in ("energy_per_axis_j", "peak_speed_deg_s", "peak_acc_deg_s2", "peak_torque_nm"):
+        assert len(doc[key]) == 6
+    assert doc["samples"] == 301 and doc["duration_s"] == 1.2
+    assert doc["energy_j"] == pytest.approx(2426.5, rel=0.002)
+    assert doc["energies_j"]["per-axis"] == pytest.approx(2878.7, rel=0.002)
+    assert sum(doc["energy_per_axis_j"]) == pytest.approx(doc["energies_j"]["per-axis"])
+    # quintic peak speed 15/8 * |A5 distance| / t_e
+    assert doc["peak_speed_deg_s"][4] == pytest.approx(1.875 * (32.41 + 58.7) / 1.2, rel=1e-3)
+
+
+def test_energy_model_and_default_duration():
+    res = run("--energy", "per-axis", "--format", "json")
+    assert res.exit_code == 0, res.output
+    doc = json.loads(res.stdout)
+    assert doc["energy_model"] == "per-axis" and doc["energy_j"] == doc["energies_j"]["per-axis"]
+    assert 1.0 < doc["duration_s"] < 1.4
+
+
+def test_via_and_payload_change_the_energy():
+    base = json.loads(run("--duration", "1.2", "--format", "json").stdout)["energy_j"]
+    via = "{A1 -28.5,A2 -95.0,A3 93.655,A4 -29.8,A5 -13.145,A6 22.755}"
+    res = run("--duration", "1.2", "--via", via, "--format", "json")
+    assert res.exit_code == 0 and json.loads(res.stdout)["energy_j"] != pytest.approx(base)
+    load = "{M 150,CM {X 0,Y 0,Z 200,A 0,B 0,C 0},J {X 5,Y 5,Z 5}}"
+    res = run("--duration", "1.2", "--payload", load, "--format", "json")
+    assert res.exit_code == 0, res.output
+    assert json.loads(res.stdout)["energy_j"] > base
+
+
+def test_optimize_reports_via_and_saving():
+    res = run("--duration", "1.2", "--optimize", "--format", "json")
+    assert res.exit_code == 0, res.output
+    opt = json.loads(res.stdout)["optimization"]
+    assert opt["status"] == "optimized" and opt["energy_optimized_j"] <= 2112.0
+    assert set(opt["via"]) == {f"a{i}" for i in range(1, 7)}
+    assert opt["speed_margin_min_deg_s"] >= 0 and opt["optimizer"]["iterations"] > 0
+
+
+def test_table_and_plot(tmp_path):
+    png = tmp_path / "move.png"
+    res = run("--duration", "1.2", "--plot", str(png))
+    assert res.exit_code == 0, res.output
+    assert "dc-bus" in res.stdout and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["--via", "{A1 0,A2 -90}"],  # missing axes
+        ["--duration", "0"],
+        ["--duration", "1.2", "--step", "5"],
+        ["--robot", "no-such-robot"],
+        ["--payload", "{CM {X 0}}"],
+        ["--via", "{A1 0,A2 0,A3 0,A4 0,A5 0,A6 0}"],  # A2 0 outside [-140, -5]
+        ["--vel", "0"],
+    ],
+)
+def test_errors_exit_2_without_traceback(args):
+    res = run(*args)
+    assert res.exit_code == 2, res.output
+    assert "Error" in res.output and "Traceback" not in res.output
