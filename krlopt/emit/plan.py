@@ -150,28 +150,50 @@ def _external_axes(program: Program, motion: Motion) -> list[str]:
     return out
 
 
-def _fdat_of(program: Program, motion: Motion, block: str) -> dict:
-    """TOOL_NO, BASE_NO, IPO_FRAME of the target's FDAT (defaults 1, 0, #BASE)."""
+def _reference(program: Program, name: str | None, type_name: str) -> str:
+    """Text of declaration ``name``, else of the .dat's last ``type_name`` declaration ('' if none)."""
+    text = _decl_text(program, name)
+    if text or program.dat is None:
+        return text
+    same = [d for d in program.dat.declarations if d.type_name == type_name and "{" in d.text]
+    return same[-1].text if same else ""
+
+
+def _fields(values: list[tuple[str, str]], reference: str) -> list[str]:
+    """``KEY value`` for the keys the file's own declaration of that type has (all without one).
+
+    Older KSS versions lack some fields (``EXAX_IGN``, ``TQ_STATE``); an unknown field would not load.
+    """
+    def has(key: str) -> bool:
+        return re.search(rf"[{{,]\s*{re.escape(key)}\s", reference, re.IGNORECASE) is not None
+
+    keep = [(k, v) for k, v in values if not reference or has(k)]
+    return [f"{k} {v}" for k, v in keep]
+
+
+def _fdat_of(program: Program, motion: Motion, block: str) -> list[str]:
+    """The via's FDAT fields: TOOL_NO, BASE_NO, IPO_FRAME of the target's FDAT (defaults 1, 0, #BASE)."""
     name = (motion.fdat or _first(r"FDAT_ACT\s*=\s*(\w+)", block) or _first(r"STOOL2\s*\(\s*(\w+)", block)
             or (f"F{motion.inline_form.point_name}" if motion.inline_form and motion.inline_form.point_name
                 else None))
     text = _decl_text(program, name)
-    return {
-        "tool_no": _first(r"TOOL_NO\s+(-?\d+)", text) or "1",
-        "base_no": _first(r"BASE_NO\s+(-?\d+)", text) or "0",
-        "ipo_frame": _first(r"IPO_FRAME\s+(#\w+)", text) or "#BASE",
-    }
+    values = [("TOOL_NO", _first(r"TOOL_NO\s+(-?\d+)", text) or "1"),
+              ("BASE_NO", _first(r"BASE_NO\s+(-?\d+)", text) or "0"),
+              ("IPO_FRAME", _first(r"IPO_FRAME\s+(#\w+)", text) or "#BASE"),
+              ("POINT2[]", '" "'), ("TQ_STATE", "FALSE")]
+    return _fields(values, _reference(program, name, "FDAT"))
 
 
-def _pdat_of(program: Program, motion: Motion, block: str, name: str, vel: str) -> dict:
-    """The via's PDAT: ACC and GEAR_JERK of the target's PDAT (100 when unknown), CDIS 500 mm."""
+def _pdat_of(program: Program, motion: Motion, block: str, vel: str) -> list[str]:
+    """The via's PDAT fields: ACC and GEAR_JERK of the target's PDAT (100 when unknown), CDIS 500 mm."""
     target = (motion.pdat or _first(r"PDAT_ACT\s*=\s*(\w+)", block)
               or _first(r"SACC_JOINT\s*\(\s*(\w+)", block))
     text = _decl_text(program, target)
     acc = _first(rf"\bACC\s+({_NUMBER})", text) or "100"
     jerk = _first(rf"\bGEAR_JERK\s+({_NUMBER})", text) or "100"
-    return {"name": name, "vel": f"{float(vel):.3f}", "acc": f"{float(acc):.3f}", "apo_dist": "500.000",
-            "gear_jerk": f"{float(jerk):.3f}"}
+    values = [("VEL", f"{float(vel):.3f}"), ("ACC", f"{float(acc):.3f}"), ("APO_DIST", "500.000"),
+              ("APO_MODE", "#CDIS"), ("GEAR_JERK", f"{float(jerk):.3f}"), ("EXAX_IGN", "0")]
+    return _fields(values, _reference(program, target, "PDAT"))
 
 
 def _params_block(block_lines: list[str], name: str, pdat_fold: str, vel: str) -> dict:
@@ -199,7 +221,7 @@ def _first_version(program: Program) -> str | None:
     return None
 
 
-def _fold_context(program: Program, motion: Motion, name: str, pdat_fold: str, fdat: dict) -> dict:
+def _fold_context(program: Program, motion: Motion, name: str, pdat_fold: str, tool_base: dict) -> dict:
     """Template context for an inline form in the style of the flagged motion's fold."""
     text = program.src.text
     block = text[motion.block.start:motion.block.end]
@@ -214,8 +236,8 @@ def _fold_context(program: Program, motion: Motion, name: str, pdat_fold: str, f
     title = m.group("title")
     vel_text = _first(r"Vel\s*=\s*(" + _NUMBER + ")", title)
     vel = _num(vel_text) if vel_text else _num(str(motion.vel_percent or 100))
-    tool = _first(r"(\bTool\[\d+\](?::\S+)?)", title) or f"Tool[{fdat['tool_no']}]"
-    base = _first(r"(\bBase\[\d+\](?::\S+)?)", title) or f"Base[{fdat['base_no']}]"
+    tool = _first(r"(\bTool\[\d+\](?::\S+)?)", title) or f"Tool[{tool_base.get('TOOL_NO', '1')}]"
+    base = _first(r"(\bBase\[\d+\](?::\S+)?)", title) or f"Base[{tool_base.get('BASE_NO', '0')}]"
     meta = m.group("meta")
     if motion.kind == "PTP":
         if "%P" in meta:
@@ -340,15 +362,16 @@ def plan_via_points(program: Program, moves: Sequence[tuple[Motion, Sequence[flo
         block = src.text[motion.block.start:motion.block.end]
         fdat = _fdat_of(program, motion, block)
         pdat = None
+        tool_base = dict(f.split(" ", 1) for f in fdat[:2])
         if motion.inline_form is not None:
             pdat_fold = f"PDAT{pdat_n}"
             pdat_n += 1
             taken |= {pdat_fold, "P" + pdat_fold}
-            ctx = _fold_context(program, motion, name, pdat_fold, fdat)
+            ctx = _fold_context(program, motion, name, pdat_fold, tool_base)
             style = "ptp-fold" if motion.kind == "PTP" else "sptp-fold"
             template = "via_ptp_fold.src.j2" if style == "ptp-fold" else "via_sptp_fold.src.j2"
             text = render(template, src.newline, **ctx)
-            pdat = _pdat_of(program, motion, block, ctx["pdat"], ctx["vel"])
+            pdat = {"name": ctx["pdat"], "fields": _pdat_of(program, motion, block, ctx["vel"])}
         else:
             style = "plain"
             approx = "C_DIS" if motion.kind == "PTP" else "C_SPL"
@@ -411,20 +434,15 @@ def update_via_point(program: Program, via_motion: Motion, via_deg: Sequence[flo
 
 
 def _default_reparse(program: Program, src_bytes: bytes, dat_bytes: bytes) -> Program:
-    """Parse edited bytes with the project's parser, from a private temp folder (same file names)."""
-    import tempfile
-    from pathlib import Path
+    """Parse edited bytes with the project's parser, under the original paths and encodings."""
+    from krlopt.krl.parse import parse_dat, parse_src
+    from krlopt.krl.source import decode_source
 
-    from krlopt.krl import parse_program
-
-    with tempfile.TemporaryDirectory(prefix="krlopt-verify-") as tmp:
-        src = Path(tmp) / program.src.path.name
-        src.write_bytes(src_bytes)
-        dat = None
-        if program.dat is not None:
-            dat = Path(tmp) / program.dat.source.path.name
-            dat.write_bytes(dat_bytes)
-        return parse_program(src, dat)
+    new = parse_src(decode_source(src_bytes, program.src.path, program.src.encoding))
+    if program.dat is not None:
+        source = program.dat.source
+        new.dat = parse_dat(decode_source(dat_bytes, source.path, source.encoding))
+    return new
 
 
 def verify(program: Program, edit: ProgramEdit, reparse: Reparse | None = None) -> Program:

@@ -11,7 +11,7 @@ import pytest
 from krlopt.emit import EmitError, existing_via, plan_via_point, plan_via_points, update_via_point, via_values
 from krlopt.emit.names import format_real
 
-from .mini_krl import read_program, reparse
+from . import mini_krl
 
 # Fixture programs are read as text and re-encoded per test (newline style, encoding).
 FIXTURES = Path(__file__).parent / "fixtures"
@@ -29,10 +29,39 @@ PLAIN_SRC = (FIXTURES / "hand.src").read_text(encoding="utf-8")
 PLAIN_DAT = (FIXTURES / "hand.dat").read_text(encoding="utf-8")
 
 
-def program(src: str, dat: str | None, newline: str = "\n", encoding: str = "ascii", name: str = "Kleben"):
+class ProjectParser:
+    """The project's KRL front end on bytes in memory."""
+
+    reparse = None  # the emit stage's default: the project's parser
+
+    @staticmethod
+    def read(src_raw: bytes, dat_raw: bytes | None, path: str):
+        from krlopt.krl.parse import parse_dat, parse_src
+        from krlopt.krl.source import decode_source
+
+        prog = parse_src(decode_source(src_raw, Path(path)))
+        if dat_raw is not None:
+            prog.dat = parse_dat(decode_source(dat_raw, Path(path).with_suffix(".dat")))
+        return prog
+
+
+class MiniReader:
+    """The independent regex reader of tests/emit/mini_krl.py."""
+
+    read = staticmethod(mini_krl.read_program)
+    reparse = staticmethod(mini_krl.reparse)
+
+
+@pytest.fixture(params=[ProjectParser, MiniReader], ids=["krlopt-parser", "test-reader"])
+def reader(request):
+    return request.param
+
+
+def program(reader, src: str, dat: str | None, newline: str = "\n", encoding: str = "ascii",
+            name: str = "Kleben"):
     src_raw = src.replace("\n", newline).encode(encoding)
     dat_raw = dat.replace("\n", newline).encode(encoding) if dat is not None else None
-    return read_program(src_raw, dat_raw, f"{name}.src")
+    return reader.read(src_raw, dat_raw, f"{name}.src")
 
 
 def motion_to(prog, target: str):
@@ -53,9 +82,9 @@ def dat_values(dat_bytes: bytes, name: str, encoding: str = "ascii") -> dict[str
 
 
 @pytest.mark.parametrize("newline", ["\n", "\r\n"])
-def test_thesis_via_point(newline):
-    prog = program(SRC, DAT, newline)
-    edit = plan_via_point(prog, motion_to(prog, "XHOME"), VIA, reparse=reparse)
+def test_thesis_via_point(reader, newline):
+    prog = program(reader, SRC, DAT, newline)
+    edit = plan_via_point(prog, motion_to(prog, "XHOME"), VIA, reparse=reader.reparse)
     assert (edit.via_name, edit.pdat_name, edit.via_deg) == ("ViaJustOptUp", "PPDAT8", VIA)
     src_added = assert_insert_only(prog.src.raw, edit.src_bytes)
     dat_added = assert_insert_only(prog.dat.source.raw, edit.dat_bytes)
@@ -79,7 +108,7 @@ def test_thesis_via_point(newline):
             assert data.count(b"\n") == data.count(b"\r\n")
         else:
             assert b"\r" not in data
-    new = read_program(edit.src_bytes, edit.dat_bytes, "Kleben.src")
+    new = reader.read(edit.src_bytes, edit.dat_bytes, "Kleben.src")
     assert len(new.motions) == len(prog.motions) + 1
     home = motion_to(new, "XHOME")
     assert home.flag is not None and motion_to(new, "XViaJustOptUp").flag is None
@@ -88,17 +117,17 @@ def test_thesis_via_point(newline):
     assert list(dat_values(edit.dat_bytes, "XViaJustOptUp").values())[:6] == list(VIA)
 
 
-def test_idempotence_and_update():
-    prog = program(SRC, DAT)
-    edit = plan_via_point(prog, motion_to(prog, "XHOME"), VIA, reparse=reparse)
-    again = read_program(edit.src_bytes, edit.dat_bytes, "Kleben.src")
+def test_idempotence_and_update(reader):
+    prog = program(reader, SRC, DAT)
+    edit = plan_via_point(prog, motion_to(prog, "XHOME"), VIA, reparse=reader.reparse)
+    again = reader.read(edit.src_bytes, edit.dat_bytes, "Kleben.src")
     home = motion_to(again, "XHOME")
     assert existing_via(again, home) is not None
     assert existing_via(again, motion_to(again, "XP7")) is None
     with pytest.raises(EmitError, match="already has a via point"):
-        plan_via_point(again, home, VIA, reparse=reparse)
+        plan_via_point(again, home, VIA, reparse=reader.reparse)
     new_via = (-24.8857, -96.0716, 98.82, 10.27, -47.5666, -10.19)
-    upd = update_via_point(again, existing_via(again, home), new_via, reparse=reparse)
+    upd = update_via_point(again, existing_via(again, home), new_via, reparse=reader.reparse)
     assert upd.src_bytes == edit.src_bytes
     a, b = edit.dat_bytes.splitlines(), upd.dat_bytes.splitlines()
     changed = [(x, y) for x, y in zip(a, b, strict=True) if x != y]
@@ -107,31 +136,31 @@ def test_idempotence_and_update():
     assert upd.via_values == [new_via]
 
 
-def test_several_moves_unique_names_and_increasing_pdat():
-    prog = program(SRC, DAT)
+def test_several_moves_unique_names_and_increasing_pdat(reader):
+    prog = program(reader, SRC, DAT)
     moves = [(motion_to(prog, "XP7"), VIA), (motion_to(prog, "XHOME"), [v + 1 for v in VIA])]
-    edit = plan_via_points(prog, moves, reparse=reparse)
+    edit = plan_via_points(prog, moves, reparse=reader.reparse)
     assert edit.via_names == ["ViaJustOptUp", "ViaJustOptUp2"]
     assert [v.pdat_name for v in edit.vias] == ["PPDAT8", "PPDAT9"]
     assert_insert_only(prog.src.raw, edit.src_bytes)
     assert_insert_only(prog.dat.source.raw, edit.dat_bytes)
-    new = read_program(edit.src_bytes, edit.dat_bytes, "Kleben.src")
+    new = reader.read(edit.src_bytes, edit.dat_bytes, "Kleben.src")
     assert [m.target for m in new.motions] == ["XViaJustOptUp", "XP7", "XViaJustOptUp2", "XHOME"]
     assert via_values(new, new.motions[2]) == tuple(float(format_real(v + 1)) for v in VIA)
 
 
-def test_name_collisions_and_next_pdat():
+def test_name_collisions_and_next_pdat(reader):
     dat = DAT.replace("ENDDAT", "DECL E6AXIS XviaJustOptUp={A1 0.0}\nDECL PDAT PPDAT12={VEL 1}\nENDDAT")
     src = SRC.replace("DEF Kleben( )", "DEF Kleben( )\n; old fold ViaJustOptUp2 was here")
-    prog = program(src, dat)
-    edit = plan_via_point(prog, motion_to(prog, "XHOME"), VIA, reparse=reparse)
+    prog = program(reader, src, dat)
+    edit = plan_via_point(prog, motion_to(prog, "XHOME"), VIA, reparse=reader.reparse)
     assert (edit.via_name, edit.pdat_name) == ("ViaJustOptUp3", "PPDAT13")
     assert b"7:PDAT13" in edit.src_bytes and b"PTP XViaJustOptUp3 C_DIS" in edit.src_bytes
 
 
-def test_spline_form_with_parameters_fold():
-    prog = program(SPLINE_SRC, SPLINE_DAT, "\r\n", name="spl")
-    edit = plan_via_point(prog, motion_to(prog, "Xp2"), VIA, reparse=reparse)
+def test_spline_form_with_parameters_fold(reader):
+    prog = program(reader, SPLINE_SRC, SPLINE_DAT, "\r\n", name="spl")
+    edit = plan_via_point(prog, motion_to(prog, "Xp2"), VIA, reparse=reader.reparse)
     assert len(assert_insert_only(prog.src.raw, edit.src_bytes)) == 6
     lines = edit.src_bytes.decode().split("\r\n")
     first = lines.index("   ;FOLD SPTP ViaJustOptUp CONT Vel=50 % PDAT3 Tool[1]:pintxo Base[0] ;%{PE}")
@@ -150,10 +179,10 @@ def test_spline_form_with_parameters_fold():
     assert b"VEL 50.000" in dat_added[2] and b"IPO_FRAME #BASE" in dat_added[1]
 
 
-def test_plain_program_cp1252_no_final_newline():
-    prog = program(PLAIN_SRC, PLAIN_DAT, "\r\n", "cp1252", name="hand")
+def test_plain_program_cp1252_no_final_newline(reader):
+    prog = program(reader, PLAIN_SRC, PLAIN_DAT, "\r\n", "cp1252", name="hand")
     assert prog.src.encoding == "cp1252" and not prog.src.final_newline
-    edit = plan_via_point(prog, motion_to(prog, "XHOME"), VIA, reparse=reparse)
+    edit = plan_via_point(prog, motion_to(prog, "XHOME"), VIA, reparse=reader.reparse)
     assert edit.pdat_name is None and edit.vias[0].style == "plain"
     assert assert_insert_only(prog.src.raw, edit.src_bytes) == [b"  PTP XViaJustOptUp C_DIS\r\n"]
     assert edit.src_bytes.endswith(b"\r\nEND") and "Grüße".encode("cp1252") in edit.src_bytes
@@ -163,29 +192,41 @@ def test_plain_program_cp1252_no_final_newline():
     assert edit.dat_bytes.endswith(b"}\r\nENDDAT")
 
 
-def test_refusals():
-    prog = program(PLAIN_SRC, None, encoding="cp1252", name="hand")
+def test_refusals(reader):
+    prog = program(reader, PLAIN_SRC, None, encoding="cp1252", name="hand")
     with pytest.raises(EmitError, match="no .dat"):
-        plan_via_point(prog, motion_to(prog, "XHOME"), VIA, reparse=reparse)
-    prog = program(PLAIN_SRC, PLAIN_DAT, encoding="cp1252", name="hand")
+        plan_via_point(prog, motion_to(prog, "XHOME"), VIA, reparse=reader.reparse)
+    prog = program(reader, PLAIN_SRC, PLAIN_DAT, encoding="cp1252", name="hand")
     with pytest.raises(EmitError, match="not LIN") as info:
-        plan_via_point(prog, motion_to(prog, "XP1"), VIA, reparse=reparse)
+        plan_via_point(prog, motion_to(prog, "XP1"), VIA, reparse=reader.reparse)
     assert info.value.line == 5 and str(info.value).startswith("hand.src:5:")
     with pytest.raises(Exception, match="six finite"):
-        plan_via_point(prog, motion_to(prog, "XHOME"), VIA[:5], reparse=reparse)
+        plan_via_point(prog, motion_to(prog, "XHOME"), VIA[:5], reparse=reader.reparse)
 
 
-def test_safety_check_catches_a_bad_result():
-    prog = program(SRC, DAT)
+def test_safety_check_catches_a_bad_result(reader):
+    prog = program(reader, SRC, DAT)
 
     def stale(program, src_bytes, dat_bytes):  # a "parser" that does not see the via point
-        return read_program(program.src.raw, program.dat.source.raw, "Kleben.src")
+        return reader.read(program.src.raw, program.dat.source.raw, "Kleben.src")
 
     with pytest.raises(EmitError, match="motions after the edit"):
         plan_via_point(prog, motion_to(prog, "XHOME"), VIA, reparse=stale)
 
     def wrong_values(program, src_bytes, dat_bytes):
-        return read_program(src_bytes, dat_bytes.replace(b"A1 -25.0007", b"A1 -25.0008"), "Kleben.src")
+        return reader.read(src_bytes, dat_bytes.replace(b"A1 -25.0007", b"A1 -25.0008"), "Kleben.src")
 
     with pytest.raises(EmitError, match="planned values"):
         plan_via_point(prog, motion_to(prog, "XHOME"), VIA, reparse=wrong_values)
+
+
+def test_fdat_and_pdat_fields_follow_the_file(reader):
+    # KSS 8.2-style data: PDAT without EXAX_IGN, FDAT without TQ_STATE; an unknown field would not load.
+    dat = DAT.replace(",EXAX_IGN 0}", "}").replace(',TQ_STATE FALSE}', "}")
+    prog = program(reader, SRC, dat)
+    edit = plan_via_point(prog, motion_to(prog, "XP7"), VIA, reparse=reader.reparse)
+    added = assert_insert_only(prog.dat.source.raw, edit.dat_bytes)
+    assert added[1] == b'DECL FDAT FViaJustOptUp={TOOL_NO 1,BASE_NO 0,IPO_FRAME #BASE,POINT2[] " "}\n'
+    # ACC and GEAR_JERK come from the flagged move's own PDAT (PPDAT7), so its dynamics stay the same
+    assert added[2] == (b"DECL PDAT PPDAT8={VEL 100.000,ACC 80.000,APO_DIST 500.000,APO_MODE #CDIS,"
+                        b"GEAR_JERK 50.000}\n")
