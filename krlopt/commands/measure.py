@@ -43,6 +43,9 @@ class _Failure(click.ClickException):
 @click.option("--compare", nargs=2, metavar="START END", default=None,
               help="Simulate START -> END (KRL axis aggregates, degrees) with the model and show it "
                    "beside the matching measured move.")
+@click.option("--via", default=None, metavar="AXIS",
+              help="With --compare: simulate through this via point (KRL axis aggregate) at half "
+                   "the move time [default: the midpoint, i.e. the plain PTP move].")
 @click.option("--duration", type=click.FloatRange(min=0, min_open=True), default=None, metavar="S",
               help="With --compare: simulated duration, and the move matched is the one whose "
                    "duration is closest [default: the move whose start/end angles are closest, "
@@ -55,7 +58,7 @@ class _Failure(click.ClickException):
               help="Dynamics model for --compare.")
 @click.option("--no-compensation", is_flag=True, help="With --compare: simulate without weight compensation.")
 def command(log, fmt, plot, threshold_w, release_w, min_duration, merge_gap, cutoff_hz, order, torque_tag,
-            angle_tag, strict, compare, duration, move_number, robot, model, no_compensation) -> None:
+            angle_tag, strict, compare, via, duration, move_number, robot, model, no_compensation) -> None:
     """Energy of the moves recorded on the robot, per energy model.
 
     LOG is a CSV with columns time_s, a1..a6 (deg) and tau1..tau6 (gear-output torque, Nm),
@@ -68,16 +71,17 @@ def command(log, fmt, plot, threshold_w, release_w, min_duration, merge_gap, cut
     With --compare START END the model simulates that move and its figures are shown beside
     the matched measured move, with the error in % ((simulated - measured) / measured).
     """
-    if (duration is not None or move_number is not None) and compare is None:
-        raise click.UsageError("--duration and --move need --compare START END")
-    start = end = None
+    if (duration is not None or move_number is not None or via is not None) and compare is None:
+        raise click.UsageError("--via, --duration and --move need --compare START END")
+    start = end = via_deg = None
     if compare is not None:
         start = axes_from_option(compare[0], "--compare START")
         end = axes_from_option(compare[1], "--compare END")
+        via_deg = axes_from_option(via, "--via") if via is not None else None
     try:
         document, text, warnings = _run(log, plot, threshold_w, release_w, min_duration, merge_gap,
                                         cutoff_hz, order, torque_tag, angle_tag, strict, start, end,
-                                        duration, move_number, robot, model, not no_compensation)
+                                        via_deg, duration, move_number, robot, model, not no_compensation)
     except KrlError as exc:
         raise _Failure(str(exc)) from None
     for warning in warnings:
@@ -86,7 +90,7 @@ def command(log, fmt, plot, threshold_w, release_w, min_duration, merge_gap, cut
 
 
 def _run(log, plot, threshold_w, release_w, min_duration, merge_gap, cutoff_hz, order, torque_tag,
-         angle_tag, strict, start, end, duration, move_number, robot, model, compensation):
+         angle_tag, strict, start, end, via_deg, duration, move_number, robot, model, compensation):
     from ..measure.compare import compare as compare_move
     from ..measure.measure import measure
     from ..measure.plot import plot_measurement
@@ -102,7 +106,8 @@ def _run(log, plot, threshold_w, release_w, min_duration, merge_gap, cutoff_hz, 
     comparison = None
     if start is not None:
         dyn = build_dynamics(robot, compensation=compensation, model=model)
-        comparison = compare_move(result, start, end, duration=duration, number=move_number, dynamics=dyn)
+        comparison = compare_move(result, start, end, via_deg=via_deg, duration=duration, number=move_number,
+                                  dynamics=dyn)
         document["compare"] = comparison.to_dict()
     if plot:
         plot_measurement(result, plot, comparison)
@@ -122,7 +127,7 @@ def _table(doc: dict) -> str:
         e = m["energy_j"]
         lines.append(f"{m['move']:>4} {m['start_s']:>8.3f} {m['end_s']:>8.3f} {m['duration_s']:>6.3f} "
                      f"{e['dc-bus']:>9.1f} {e['per-axis']:>10.1f} {e['regen']:>9.1f} "
-                     f"{m['peak_power_w']:>8.0f}")
+                     f"{round(m['peak_power_w']):>8d}")
     cmp = doc.get("compare")
     if cmp:
         lines.append("")
@@ -133,6 +138,6 @@ def _table(doc: dict) -> str:
         for model, measured in cmp["measured_j"].items():
             lines.append(f"{model:>9} {measured:>11.1f} {cmp['simulated_j'][model]:>12.1f} "
                          f"{_fmt(cmp['error_pct'][model], '+.1f'):>8}")
-        lines.append(f"{'peak W':>9} {cmp['measured_peak_power_w']:>11.0f} "
-                     f"{cmp['simulated_peak_power_w']:>12.0f}")
+        lines.append(f"{'peak W':>9} {round(cmp['measured_peak_power_w']):>11d} "
+                     f"{round(cmp['simulated_peak_power_w']):>12d}")
     return "\n".join(lines)

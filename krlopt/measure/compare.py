@@ -31,6 +31,7 @@ class Comparison:
             "matched_by": self.matched_by,
             "start_deg": [float(v) for v in sim.start_deg],
             "end_deg": [float(v) for v in sim.end_deg],
+            "via_deg": [float(v) for v in sim.via_deg],
             "measured_duration_s": self.move.duration_s,
             "simulated_duration_s": float(sim.duration_s),
             "measured_j": dict(self.move.energy_j),
@@ -66,10 +67,11 @@ def pick_move(measurement: Measurement, start_deg, end_deg, number: int | None =
     return min(moves, key=lambda m: pose_distance(m, start, end)), "pose"
 
 
-def compare(measurement: Measurement, start_deg, end_deg, *, duration: float | None = None,
+def compare(measurement: Measurement, start_deg, end_deg, *, via_deg=None, duration: float | None = None,
             number: int | None = None, dynamics=None) -> Comparison:
-    """Simulate start -> end (midpoint via, i.e. the plain PTP move) and set it beside the move.
+    """Simulate start -> via -> end and set it beside the matched measured move (:func:`pick_move`).
 
+    ``via_deg`` (6,) defaults to the midpoint, i.e. the plain PTP move.
     The simulation runs for ``duration`` [s] or, without it, for the matched move's measured
     duration, on the trace's own sample step; ``dynamics`` defaults to ``build_dynamics()``.
     """
@@ -81,7 +83,7 @@ def compare(measurement: Measurement, start_deg, end_deg, *, duration: float | N
     sim_duration = duration if duration is not None else move.duration_s
     if not sim_duration > 0:
         raise KrlDataError(f"move {move.number} has no duration to simulate", measurement.path)
-    sim = simulate(dynamics or build_dynamics(), start, end, via_deg=None, duration=sim_duration,
+    sim = simulate(dynamics or build_dynamics(), start, end, via_deg=via_deg, duration=sim_duration,
                    step=min(measurement.signals.dt, sim_duration))
     errors = {}
     for model in ENERGY_MODELS:

@@ -78,3 +78,14 @@ def test_usage_errors(log, tmp_path):
     result = _run(log, "--compare", THESIS_START, THESIS_END, "--move", "9")
     assert result.exit_code == 2 and "move 9" in result.stderr
     assert _run(tmp_path / "missing.log").exit_code == 2
+
+
+def test_compare_through_a_via_point(log):
+    via = "{A1 -25.0007,A2 -96.0711,A3 98.82,A4 -9.765,A5 -30.4636,A6 6.2825}"  # the thesis' adjusted point
+    result = _run(log, "--format", "json", "--compare", THESIS_START, THESIS_END, "--via", via,
+                  "--duration", "1.2")
+    assert result.exit_code == 0, result.output
+    cmp = json.loads(result.stdout)["compare"]
+    assert cmp["simulated_j"]["dc-bus"] == pytest.approx(2143.7, abs=1.0)  # domain.md section 6
+    assert cmp["via_deg"][3] == pytest.approx(-9.765)
+    assert _run(log, "--via", via).exit_code == 2

@@ -1,0 +1,48 @@
+"""The synthetic sample traces in samples/traces/ measure as the model that made them says."""
+
+import numpy as np
+import pytest
+
+from krlopt.measure.measure import measure
+from krlopt.measure.read import read_trace
+from krlopt.motion.simulate import simulate
+from krlopt.robot.dynamics import build_dynamics
+from tests.conftest import SAMPLES
+
+TRACES = SAMPLES / "traces"
+START = np.array([-53.8, -70.34, 98.82, -69.87, -58.7, 55.7])
+HOME = np.array([-7.61, -119.27, 88.49, 10.27, 32.41, -10.19])
+ADJUSTED = np.array([-25.0007, -96.0711, 98.82, -9.765, -30.4636, 6.2825])
+
+
+def test_readme_says_synthetic():
+    assert "synthetic" in (TRACES / "README.md").read_text().lower()
+    assert "not recorded on a" in (TRACES / "README.md").read_text()
+
+
+def test_csv_and_rsi_log_hold_the_same_moves():
+    a = measure(read_trace(TRACES / "thesis_initial.csv"))
+    b = measure(read_trace(TRACES / "thesis_initial_rsi.log"))
+    assert len(a.moves) == len(b.moves) == 2
+    for x, y in zip(a.moves, b.moves, strict=True):
+        assert (x.first, x.last) == (y.first, y.last)
+        assert x.energy_j == pytest.approx(y.energy_j, rel=1e-6)
+    assert a.moves[0].duration_s == pytest.approx(1.2, abs=0.02)
+    assert np.abs(a.moves[0].start_deg - START).max() < 0.01
+    assert np.abs(a.moves[0].end_deg - HOME).max() < 0.01
+
+
+@pytest.mark.parametrize("name, via", [("thesis_initial.csv", None), ("thesis_adjusted.csv", ADJUSTED)])
+def test_measured_energy_matches_the_model(name, via):
+    move = measure(read_trace(TRACES / name)).moves[0]
+    sim = simulate(build_dynamics(), START, HOME, via_deg=via, duration=1.2)
+    # the model sums over dt = t_e / N (thesis convention), the measurement over the 4 ms step
+    scale = 0.004 / sim.energy_dt_s if hasattr(sim, "energy_dt_s") else 1.0
+    for model, value in sim.energies.items():
+        assert move.energy_j[model] == pytest.approx(value * scale, rel=0.01), model
+
+
+def test_measured_saving_is_the_thesis_saving():
+    plain = measure(read_trace(TRACES / "thesis_initial.csv")).moves[0].energy_j["dc-bus"]
+    adjusted = measure(read_trace(TRACES / "thesis_adjusted.csv")).moves[0].energy_j["dc-bus"]
+    assert 1 - adjusted / plain == pytest.approx(0.117, abs=0.005)  # domain.md section 6: 11.7 %
