@@ -4,14 +4,16 @@ Everything here is in CONTROLLER axes A1..A6 (rad, rad/s, rad/s^2 in; Nm out), w
 chosen so that P_i = tau_i * qd_i is the mechanical power of axis i: angles go to the model as
 theta = sign * A + offset and torques come back multiplied by ``sign``.
 
-Implementation (measured with ``benchmarks/bench_dynamics.py``, 301 samples, 2-core box):
-- ``torques``: a numpy recursive Newton-Euler over the 6 links on (M,) component arrays, no
-  per-sample loop (``RigidKernel``); ``torques_reference`` is the per-sample ``pin.rnea`` loop,
-  kept as the baseline and as the second implementation the tests compare with to 1e-9.
-- ``derivatives`` (rigid): the per-sample ``pin.computeRNEADerivatives`` loop; it measured
-  about 5x faster than complex-step differentiation of the numpy kernel over 18 directions
-  (``derivatives_complex_step``, exact to rounding, used for ``thesis2023`` and by ``jvp``).
-  ``jvp`` gives derivatives along a few directions (e.g. the 6 via-point basis directions).
+Implementation (measured with ``benchmarks/bench_dynamics.py``, 301 samples, shared 2-core box;
+quiet / loaded): ``torques`` numpy kernel 1.3 / 2.0 ms, per-sample ``pin.rnea`` loop 1.0 / 1.7 ms;
+full derivatives: per-sample ``pin.computeRNEADerivatives`` loop 2.3 / 4.4 ms, complex step
+12.6 / 28 ms; ``jvp`` along the 6 via-point directions 6.2 / 8.6 ms. So:
+- ``torques``: the numpy recursive Newton-Euler over the 6 links on (M,) component arrays
+  (``RigidKernel``), no per-sample loop; NOT yet faster than the pin loop and above the
+  0.5 ms target (Python overhead of ~1000 small array operations). ``torques_reference`` is the
+  per-sample ``pin.rnea`` loop, the baseline and the second implementation tests compare with.
+- ``derivatives`` (rigid): the per-sample ``pin.computeRNEADerivatives`` loop (fastest measured);
+  ``derivatives_complex_step`` (exact to rounding) serves ``thesis2023`` and ``jvp``.
 - Weight compensation (description ``[compensation]``): the static gravity torque that the
   listed links (2 and 3) cause at the listed axis (2) is subtracted from that axis' torque,
   computed in the same recursion (not the wrist links, not the payload).

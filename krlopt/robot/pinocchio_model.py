@@ -5,7 +5,7 @@ controller_to_dh(A))`` in T_i = Rz(theta_i + theta_offset_i) Tz(d_i) Tx(a_i) Rx(
 shipped description folds the offsets into the mapping: theta2 = A2, theta3 = A3 - 90 deg,
 theta6 = A6 + 90 deg, theta_offset = 0). Body i is expressed in joint frame i (DH frame i-1
 turned by theta_i + theta_offset_i), so DH frame i = joint frame i * B_i, B_i = Tz Tx Rx.
-The ``flange`` frame is KUKA's flange (z out of the flange; pose A 0, B 90, C 0 at
+The ``flange`` frame is KUKA's flange (x out of the flange; aligned with the base at
 A = (0,-90,90,0,0,0)); see :data:`FLANGE_ROTATION`.
 """
 
@@ -17,9 +17,9 @@ import pinocchio as pin
 from ..errors import RobotError
 from .description import InertialSet, RobotDescription
 
-# Flange frame in DH frame 6: KUKA's flange has z out of the flange (= DH z6) and, at
-# A = (0,-90,90,0,0,0), x pointing down and y along base y (pose A 0, B 90, C 0).
-FLANGE_ROTATION = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])  # Rz(90 deg)
+# Flange frame in DH frame 6: KUKA's flange has x out of the flange (= DH z6) and is aligned
+# with the base at A = (0,-90,90,0,0,0) (checked against the published URDF's flange).
+FLANGE_ROTATION = np.array([[0.0, -1.0, 0.0], [0.0, 0.0, -1.0], [1.0, 0.0, 0.0]])
 
 
 def _rx(a: float) -> np.ndarray:
