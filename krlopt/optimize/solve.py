@@ -30,6 +30,7 @@ START_FRACTIONS = (
     (0.75, 0.75, 0.75, 0.75, 0.75, 0.75),
 )
 ADJUSTMENTS = (None, "thesis")
+TORQUE_SCREEN = 0.5  # torque rows with margin 1 - |tau|/limit below this go to SLSQP first
 
 
 class _Deviation:
@@ -146,13 +147,14 @@ def optimize_via(
             return False
         return max_deviation_mm is None or dev.max(via) <= max_deviation_mm
 
-    constraints = []
-    if prob.torque_limit is not None:
-        constraints.append({
+    def torque_rows(rows):
+        return {
             "type": "ineq",
-            "fun": lambda x: prob.torque_constraint(full(x)),
-            "jac": lambda x: prob.torque_constraint_jacobian(full(x))[:, free] * width,
-        })
+            "fun": lambda x: prob.torque_constraint(full(x))[rows],
+            "jac": lambda x: prob.torque_constraint_jacobian(full(x))[rows][:, free] * width,
+        }
+
+    constraints = []
     if max_deviation_mm is not None:
         limit2 = float(max_deviation_mm) ** 2
 
@@ -174,21 +176,34 @@ def optimize_via(
     for frac in START_FRACTIONS[: max(starts, 1) - 1]:
         x_starts.append(np.asarray(frac, dtype=float)[free])
 
+    def run(x0, rows):
+        cons = constraints + ([torque_rows(rows)] if rows is not None and rows.any() else [])
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            return minimize(
+                lambda x: prob.objective(full(x)) * scale,
+                x0,
+                jac=lambda x: prob.gradient(full(x))[free] * width * scale,
+                method="SLSQP",
+                bounds=[(0.0, 1.0)] * int(free.sum()),
+                constraints=cons,
+                options={"maxiter": maxiter, "ftol": ftol},
+            )
+
     best_via, best_e, iterations, failures, messages = mid, e0, 0, 0, []
     if free.any():
         for x0 in x_starts:
+            # Torque rows: first only those within TORQUE_SCREEN of their limit at the start
+            # point (SLSQP's cost grows with the rows); if the result breaks any sample's
+            # limit, solve again with every row.
+            rows = None
+            if prob.torque_limit is not None:
+                rows = prob.torque_constraint(full(x0)) < TORQUE_SCREEN
             try:
-                with warnings.catch_warnings():
-                    warnings.simplefilter("ignore", RuntimeWarning)
-                    res = minimize(
-                        lambda x: prob.objective(full(x)) * scale,
-                        x0,
-                        jac=lambda x: prob.gradient(full(x))[free] * width * scale,
-                        method="SLSQP",
-                        bounds=[(0.0, 1.0)] * int(free.sum()),
-                        constraints=constraints,
-                        options={"maxiter": maxiter, "ftol": ftol},
-                    )
+                res = run(x0, rows)
+                if rows is not None and not rows.all() and not prob.feasible(full(res.x)):
+                    iterations += int(res.nit)
+                    res = run(x0, np.ones_like(rows))
             except (ValueError, FloatingPointError, np.linalg.LinAlgError) as exc:
                 failures += 1
                 messages.append(str(exc))
