@@ -318,3 +318,41 @@ def test_cli_lists_a_program_that_fails(tmp_path):
     assert "Bad.src" in failed
     unrecognised = html[html.index('id="unrecognised"'):html.index('id="failed"')]
     assert "PTP {A1 (((" in unrecognised  # its change is not explained by a via point
+
+
+def test_collector_wiring_with_a_stand_in_pipeline(tmp_path, monkeypatch, thesis):
+    """collect_review: only changed programs go to the pipeline; its records are re-simulated."""
+    import krlopt.pipeline as pipeline
+    from krlopt.report.review import collect_review
+
+    _, before, after, _ = thesis
+    orig, out = tmp_path / "orig", tmp_path / "out"
+    for root, src, dat in ((orig, SRC_OLD, DAT_OLD), (out, SRC_NEW, DAT_NEW)):
+        (root / "cell").mkdir(parents=True)
+        (root / "cell" / "Kleben.src").write_bytes(src)
+        (root / "cell" / "Kleben.dat").write_bytes(dat)
+        (root / "Same.src").write_bytes(b"DEF Same( )\nEND\n")
+    seen = []
+
+    def fake(job, settings):
+        seen.append((job.src_rel, job.dat_rel, settings.dry_run))
+        axes = lambda v: dict(zip([f"a{i}" for i in range(1, 7)], map(float, v), strict=True))  # noqa: E731
+        rec = MoveResult(job.name, job.src_rel, 9, "HOME", "unchanged",
+                         "via point ViaJustOptUp already written by krlopt", duration_s=1.2,
+                         energy_initial_j=before.energy_j, energy_optimized_j=after.energy_j + 100.0,
+                         via=axes(ADJUSTED), start=axes(START), end=axes(END), via_name="ViaJustOptUp")
+        flagged = MoveResult(job.name, job.src_rel, 20, "P9", "skipped", "LIN move: only PTP")
+        return pipeline.ProgramOutcome(moves=[rec, flagged])
+
+    monkeypatch.setattr(pipeline, "process_program", fake)
+    data = collect_review(orig, out, pipeline.Settings())
+    assert seen == [("cell/Kleben.src", "cell/Kleben.dat", True)]
+    assert [d.path for d in data.diffs] == ["cell/Kleben.dat", "cell/Kleben.src"]
+    (move,) = data.moves
+    assert move.energy_before_j == before.energy_j and move.energy_after_j == after.energy_j + 100.0
+    assert np.allclose(move.via_deg, ADJUSTED) and np.allclose(move.curves.q_after, after.q)
+    assert move.files == ("cell/Kleben.src", "cell/Kleben.dat")
+    assert len(move.notes) == 1 and "after" in move.notes[0]  # 100 J off the re-simulation
+    assert [r.line for r in data.other_moves] == [20]
+    per_move, rest = assign_hunks(data.moves, data.diffs)
+    assert len(per_move[0]) == 3 and rest == []
