@@ -7,7 +7,8 @@ the axis in its positive direction, so P = tau * qdot is the power the drive put
 Error policy (the thesis' logs were UDP telegrams written to a text file, where a line can be
 cut off when logging stops or mangled by a lost packet):
 - CSV files are written by tools, so any bad row is an error naming file and line.
-- In an RSI log a line that does not parse, or lacks the angle/torque/IPOC fields, is skipped
+- In an RSI log, complete XML elements other than ``<Rob>`` (the sensor's ``<Sen>`` replies)
+  are ignored. A line that does not parse, or lacks the angle/torque/IPOC fields, is skipped
   and counted in :attr:`Trace.skipped` (line numbers), unless ``strict=True``, which makes it an
   error naming file and line. Skipping leaves a gap in time that the signal stage fills by
   interpolation (a few samples at most) or refuses.
@@ -152,6 +153,8 @@ def parse_rsi(
         stripped = line.strip().lstrip("\ufeff")
         if not stripped or stripped.startswith("<?xml"):
             continue
+        if "<Rob" not in stripped and _other_element(stripped):
+            continue  # e.g. the sensor's <Sen> replies logged in between
         try:
             match = _ROB.search(stripped)
             if match is None:
@@ -172,6 +175,15 @@ def parse_rsi(
     trace = Trace(str(path), time_s, np.asarray(angles), np.asarray(torques), np.asarray(line_nos), skipped)
     check_time(trace)
     return trace
+
+
+def _other_element(line: str) -> bool:
+    """Whether ``line`` is a complete XML element (of a tag other than Rob)."""
+    try:
+        ET.fromstring(line)
+    except ET.ParseError:
+        return False
+    return True
 
 
 def _telegram(xml: str, angle_tag: str, torque_tag: str, torque_attrs) -> tuple[int, list, list]:

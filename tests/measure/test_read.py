@@ -67,6 +67,15 @@ def test_rsi_garbled_line_skipped_and_counted(tmp_path):
     assert np.allclose(trace.time_s, [0.0, 0.004, 0.012, 0.016, 0.020])  # the gap stays visible
 
 
+def test_rsi_sensor_replies_are_ignored(tmp_path):
+    lines = _rsi_lines()
+    lines.insert(2, '<Sen Type="ImFree"><EStr>ok</EStr><IPOC>1004</IPOC></Sen>')
+    path = tmp_path / "rsi.log"
+    path.write_text("\n".join(lines) + "\n")
+    trace = read_trace(path, strict=True)
+    assert len(trace) == 6 and trace.skipped == []
+
+
 def test_rsi_garbled_line_strict_names_file_and_line(tmp_path):
     lines = _rsi_lines()
     lines[3] = lines[3].replace("</Rob>", "</Rb>")
