@@ -41,3 +41,16 @@ def test_thesis_move_estimate_is_near_its_measured_duration():
 def test_bad_percent_raises():
     with pytest.raises(ValueError):
         estimate_duration(load_robot(), START, END, vel_percent=0)
+
+
+def test_long_moves_get_a_time_the_polynomial_can_keep():
+    """A long A1 move: the trapezoid time would make the original polynomial path too fast."""
+    from krlopt.motion.trajectory import trajectory
+
+    desc = load_robot()
+    start, end = np.array([-170.0, -90, 90, 0, 0, 0]), np.array([170.0, -90, 90, 0, 0, 0])
+    plain = estimate_duration(desc, start, end, polynomial_floor=False)
+    t = estimate_duration(desc, start, end)
+    assert t > plain
+    peak = np.abs(trajectory(start, end, None, t, 0.001).qd).max(axis=0)
+    assert np.all(peak <= desc.speed_deg_s * (1 + 1e-6))
