@@ -1,0 +1,72 @@
+"""Parse throughput over the KRL corpus: `python benchmarks/bench_parse.py [CORPUS_DIR]`.
+
+Prints files/s, MB/s and total seconds for the LALR parsers (warm, grammars loaded once) next
+to two baselines: the first cold run (grammar loading included) and Lark's Earley parser on the
+same grammars (tokens only, no records). Goal: the whole corpus in under 2 s.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+from lark import Lark
+
+from krlopt.krl.grammar import parser
+from krlopt.krl.parse import parse_dat, parse_src
+from krlopt.krl.source import read_source
+from krlopt.resources import grammar_path
+
+ROOT = Path(__file__).resolve().parents[1]
+DEFAULT = ROOT.parent / "shared" / "corpus" / "krl"
+
+
+def corpus(folder: Path) -> list[Path]:
+    return sorted(p for p in folder.rglob("*") if p.suffix.lower() in (".src", ".sub", ".dat"))
+
+
+def run(files: list[Path]) -> float:
+    t0 = time.perf_counter()
+    for path in files:
+        (parse_dat if path.suffix.lower() == ".dat" else parse_src)(path)
+    return time.perf_counter() - t0
+
+
+def earley(files: list[Path]) -> float:
+    grammars = {name: Lark.open(str(grammar_path(f"{name}.lark")), parser="earley", lexer="dynamic")
+                for name in ("krl_src", "krl_dat")}
+    t0 = time.perf_counter()
+    for path in files:
+        text = read_source(path).text
+        grammars["krl_dat" if path.suffix.lower() == ".dat" else "krl_src"].parse(text + "\n")
+    return time.perf_counter() - t0
+
+
+def report(label: str, seconds: float, n: int, size: int) -> None:
+    print(f"{label:<34} {seconds:7.3f} s  {n / seconds:8.1f} files/s  {size / seconds / 1e6:6.3f} MB/s")
+
+
+def main() -> None:
+    folder = Path(sys.argv[1]) if len(sys.argv) > 1 else DEFAULT
+    files = corpus(folder)
+    if not files:
+        sys.exit(f"no KRL files below {folder}")
+    size = sum(p.stat().st_size for p in files)
+    print(f"corpus: {len(files)} files, {size / 1e6:.3f} MB in {folder}")
+    t0 = time.perf_counter()
+    parser("krl_src"), parser("krl_dat"), parser("krl_value")
+    load = time.perf_counter() - t0
+    cold = run(files) + load
+    warm = min(run(files) for _ in range(3))
+    report("cold (grammar load + records)", cold, len(files), size)
+    report("LALR, records (best of 3)", warm, len(files), size)
+    small = [p for p in files if p.stat().st_size < 20000]
+    small_size = sum(p.stat().st_size for p in small)
+    report(f"LALR, {len(small)} files < 20 kB", run(small), len(small), small_size)
+    report(f"Earley baseline, {len(small)} files < 20 kB", earley(small), len(small), small_size)
+    print(f"goal < 2 s for the whole corpus: {'met' if warm < 2 else 'NOT met'} ({warm:.2f} s)")
+
+
+if __name__ == "__main__":
+    main()
