@@ -62,10 +62,9 @@ def read_trace(
     torque_attrs: tuple[str, ...] = AXES,
     strict: bool = False,
 ) -> Trace:
-    """Read a CSV or RSI log, told apart by the first non-blank character (``<`` = RSI)."""
+    """Read a CSV or an RSI log (told apart by a leading ``<`` or a ``<Rob`` near the start)."""
     text = _read_text(path)
-    first = text.lstrip("\ufeff \t\r\n")[:1]
-    if first == "<":
+    if text.lstrip("\ufeff \t\r\n")[:1] == "<" or "<Rob" in text[:4096]:
         return parse_rsi(text, path, torque_tag=torque_tag, angle_tag=angle_tag,
                          torque_attrs=torque_attrs, strict=strict)
     return parse_csv(text, path)
@@ -96,8 +95,9 @@ def parse_csv(text: str, path: str | Path = "<csv>") -> Trace:
     wanted = ("time_s", *ANGLE_COLUMNS, *TORQUE_COLUMNS)
     missing = [c for c in wanted if c not in header]
     if missing:
-        raise KrlDataError(f"missing column(s) {', '.join(missing)} (have: {', '.join(header)})",
-                           path, header_no + 1)
+        have = ", ".join(header)
+        have = have if len(have) <= 80 else have[:77] + "..."
+        raise KrlDataError(f"missing column(s) {', '.join(missing)} (have: {have})", path, header_no + 1)
     index = [header.index(c) for c in wanted]
     rows, numbers = [], []
     reader = csv.reader(lines[header_no + 1:], delimiter=delimiter)
