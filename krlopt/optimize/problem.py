@@ -136,10 +136,11 @@ class ViaProblem:
 
     def _torque_jacobian(self, ev: Evaluation) -> np.ndarray:
         """d tau / d via (N, 6, 6) [Nm/deg]. Axis j of the via moves (q, qd, qdd)_j along
-        the via basis, so this is six directional derivatives: ``dyn.jvp`` when the model
-        has it (a third of the work), else contracted from ``dyn.derivatives``."""
+        the via basis, so this is six directional derivatives: ``dyn.jvp`` (complex step,
+        6 directions instead of 18) for model variants other than "rigid", whose
+        ``dyn.derivatives`` is Pinocchio's analytic loop and measured faster (3 vs 8 ms)."""
         b = self.basis
-        if hasattr(self.dyn, "jvp"):
+        if hasattr(self.dyn, "jvp") and getattr(self.dyn, "variant", "rigid") != "rigid":
             eye = np.eye(6)[:, None, :] * DEG  # (6 directions, 1, 6 axes)
             d = self.dyn.jvp(ev.q, ev.qd, ev.qdd, eye * b.pos[None, :, 1:2], eye * b.vel[None, :, 1:2],
                              eye * b.acc[None, :, 1:2])  # (6 directions, N, 6 axes)

@@ -33,7 +33,7 @@ def test_thesis_adjusted_point(dyn):
     assert sim.energies["dc-bus"] == pytest.approx(2143.7, rel=0.002)
 
 
-def test_gradient_through_jvp_matches_finite_differences(dyn):
+def test_gradient_matches_finite_differences(dyn):
     p = ViaProblem(dyn, START, END, 1.2)
     via = ADJUSTED + 0.37
     g = p.gradient(via)
@@ -89,6 +89,15 @@ def test_thesis2023_reproduces_the_thesis_optimum():
         pytest.skip(f"thesis2023 model not available: {exc}")
     mid = simulate(dyn, START, END, duration=1.2, energy_model="per-axis")
     assert mid.energy_j == pytest.approx(2001.3, rel=0.002)
+    opt = np.array([-24.8857, -96.0716, 8.8200 + 90, 10.2700, -47.5666, -10.1900])
+    at_opt = simulate(dyn, START, END, opt, 1.2, energy_model="per-axis")
+    assert at_opt.energy_j == pytest.approx(1807.4, rel=0.002)
+    adj = simulate(dyn, START, END, ADJUSTED, 1.2, energy_model="per-axis")
+    assert adj.energy_j == pytest.approx(1858.3, rel=0.002)
+    p = ViaProblem(dyn, START, END, 1.2, energy_model="per-axis")  # gradient through dyn.jvp
+    h, via = 1e-5, ADJUSTED + 0.37
+    fd = np.array([(p.objective(via + h * e) - p.objective(via - h * e)) / (2 * h) for e in np.eye(6)])
+    assert np.allclose(p.gradient(via), fd, rtol=1e-5, atol=1e-5 * np.abs(fd).max())
     res = optimize_via(dyn, START, END, duration=1.2, energy_model="per-axis", speed_limits=False,
                        torque_limits=False, deviation=False)
     assert res.energy_optimized_j <= 1807.5
