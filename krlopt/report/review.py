@@ -150,6 +150,9 @@ def review_move(record: MoveResult, before, after, desc, files: tuple[str, ...] 
         files=files or (record.file,),
         curves=MoveCurves.from_simulations(before, after),
     )
+    if any(np.allclose(p, after.via_deg, atol=1e-6) for p in (after.start_deg, after.end_deg)):
+        move.notes.append("the via point coincides with the move's start or end: "
+                          "check the start point the pipeline found")
     for label, mine, theirs in (("before", before.energy_j, e_before), ("after", after.energy_j, e_after)):
         if theirs and abs(mine - theirs) > RESIM_TOLERANCE * abs(theirs):
             move.notes.append(f"re-simulated energy {label} ({mine:.1f} J) differs from the pipeline's "
@@ -317,6 +320,17 @@ def _program_context(job, record: MoveResult):
         return 100.0, None, None
 
 
+def _relative(error: dict, root: Path) -> dict:
+    """The error with its file relative to ``root`` when it lies inside it."""
+    path = error.get("file")
+    if path:
+        try:
+            error = {**error, "file": Path(path).resolve().relative_to(root.resolve()).as_posix()}
+        except ValueError:
+            pass
+    return error
+
+
 def collect_review(orig: Path | str, out: Path | str, settings) -> ReviewData:
     """Recognise krlopt's via points in the changed programs of ``out`` and simulate them.
 
@@ -344,7 +358,7 @@ def collect_review(orig: Path | str, out: Path | str, settings) -> ReviewData:
                                                    "robot": settings.robot or "kr210-r2700-2"})
     for job in jobs:
         outcome = process_program(job, dry)
-        data.failed.extend(f.error for f in outcome.files if f.error)
+        data.failed.extend(_relative(f.error, out) for f in outcome.files if f.error)
         files = tuple(r for r in (job.src_rel, job.dat_rel) if r)
         for record in outcome.moves:
             if not (record.via_name and record.via and record.start and record.end and record.duration_s):

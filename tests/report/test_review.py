@@ -307,17 +307,17 @@ def test_cli_lists_a_program_that_fails(tmp_path):
     (tmp_path / "a").mkdir()
     (tmp_path / "b").mkdir()
     (tmp_path / "a" / "Bad.src").write_bytes(b"DEF Bad( )\nEND\n")
-    (tmp_path / "b" / "Bad.src").write_bytes(b"DEF Bad( )\nPTP {A1 ((( \nEND\n")
+    (tmp_path / "b" / "Bad.src").write_bytes(b"DEF Bad( )\nPTP XP1\n")  # no END: a syntax error
     page = tmp_path / "r.html"
     r = CliRunner().invoke(cli, ["review", str(tmp_path / "a"), str(tmp_path / "b"), "-o", str(page)])
     assert r.exit_code == 1, r.output
     assert r.exception is None or isinstance(r.exception, SystemExit)
-    assert "Error: Bad.src" in r.output
+    assert "Error: Bad.src:2" in r.output  # relative to OUTDIR, with the line
     html = page.read_text(encoding="utf-8")
     failed = html[html.index('id="failed"'):html.index('id="other"')]
     assert "Bad.src" in failed
     unrecognised = html[html.index('id="unrecognised"'):html.index('id="failed"')]
-    assert "PTP {A1 (((" in unrecognised  # its change is not explained by a via point
+    assert "+PTP XP1" in unrecognised  # its change is not explained by a via point
 
 
 def test_collector_wiring_with_a_stand_in_pipeline(tmp_path, monkeypatch, thesis):
