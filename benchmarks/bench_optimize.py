@@ -57,11 +57,11 @@ def main(repeats: int = 10) -> None:
     n = repeats * 5
     t_obj, _ = timed(lambda: prob.objective(next(it)), n)
     t_obj_base, _ = timed(lambda: baseline_energy(next(it)), n)
-    t_grad, g = timed(lambda: prob.gradient(next(it)), n)  # fresh point: torques + jvp
+    t_grad, g = timed(lambda: prob.gradient(next(it)), n)  # fresh point: torques + derivatives
     t_grad_base, _ = timed(lambda: fd_gradient(next(it)), max(repeats // 2, 3))
     print(f"objective (301 samples)      {t_obj * 1e3:8.3f} ms   "
           f"baseline pin.rnea loop {t_obj_base * 1e3:8.3f} ms")
-    print(f"gradient (torques + jvp)     {t_grad * 1e3:8.3f} ms   "
+    print(f"gradient (torques + derivs)  {t_grad * 1e3:8.3f} ms   "
           f"baseline central FD    {t_grad_base * 1e3:8.3f} ms")
 
     t_move, res = timed(lambda: optimize_via(dyn, START, END, 1.2, deviation=False), repeats)
