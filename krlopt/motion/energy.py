@@ -2,6 +2,9 @@
 
 All functions take ``power`` of shape (N, 6) [W] (P_i = tau_i * qdot_i per sample) and the
 sample step ``dt`` [s], and return joules as E = sum_k P(t_k) * dt (the thesis' eq. 5.7).
+The simulation and the optimiser pass dt = t_e / N (N samples, both ends included), i.e.
+E = t_e * mean(P): that is the convention behind the thesis' and domain.md's figures
+(2426.5 J; with dt = 4 ms at 301 samples it would be 301/300 of that, 2434.6 J).
 """
 
 from __future__ import annotations
