@@ -49,6 +49,7 @@ class RobotDescription:
     alpha_deg: np.ndarray
     opw_mm: dict
     a3_stretched_deg: float
+    flange_abc_deg: np.ndarray  # KUKA flange frame in DH frame 6 (A, B, C)
     sign: np.ndarray
     offset_deg: np.ndarray
     axis_min_deg: np.ndarray
@@ -73,7 +74,8 @@ class RobotDescription:
             raise RobotError(f"{self.name}: no inertial set {key!r} (known: {known})") from None
 
     def controller_to_dh(self, axes_deg):
-        """DH joint angles theta_i (deg, before theta_offset) from controller axes A_i."""
+        """DH joint variables sign_i * A_i + offset_i (deg) from controller axes A_i (the full DH
+        angle is this plus ``theta_offset_deg``, zero for the built-in robot)."""
         return np.asarray(axes_deg, dtype=float) * self.sign + self.offset_deg
 
     def check_axes(self, axes_deg, what: str = "axis values") -> None:
@@ -163,6 +165,7 @@ def load_robot(name_or_path: str | Path | None = None) -> RobotDescription:
         alpha_deg=_vec(kin, "alpha_deg", path),
         opw_mm=dict(kin.get("opw_mm", {})),
         a3_stretched_deg=float(kin.get("a3_stretched_deg", 0.0)),
+        flange_abc_deg=np.asarray(kin.get("flange_abc_deg", (0.0, 0.0, 0.0)), dtype=float),
         sign=_vec(mapping, "sign", path),
         offset_deg=_vec(mapping, "offset_deg", path),
         axis_min_deg=_vec(lim, "axis_min_deg", path),

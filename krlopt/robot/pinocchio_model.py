@@ -22,6 +22,13 @@ from .description import InertialSet, RobotDescription
 FLANGE_ROTATION = np.array([[0.0, -1.0, 0.0], [0.0, 0.0, -1.0], [1.0, 0.0, 0.0]])
 
 
+def flange_rotation(desc) -> np.ndarray:
+    """(3, 3) flange frame in DH frame 6 from the description's ``flange_abc_deg``."""
+    from .frames import rotation_abc
+
+    return np.asarray(rotation_abc(*desc.flange_abc_deg), dtype=float)
+
+
 def _rx(a: float) -> np.ndarray:
     c, s = np.cos(a), np.sin(a)
     return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
@@ -55,7 +62,7 @@ def kinematic_model(desc: RobotDescription) -> pin.Model:
     parent = 0
     for i, placement in enumerate(joint_placements(desc)):
         parent = model.addJoint(parent, pin.JointModelRZ(), placement, f"joint_{i + 1}")
-    flange = dh_link_transform(desc, 5) * pin.SE3(FLANGE_ROTATION, np.zeros(3))
+    flange = dh_link_transform(desc, 5) * pin.SE3(flange_rotation(desc), np.zeros(3))
     model.addFrame(pin.Frame("flange", parent, 0, flange, pin.FrameType.OP_FRAME))
     return model
 

@@ -57,13 +57,22 @@ def _child_moment(rot, f, rec, right: bool):
     return _cross(_mv(rot, f), rec) if right else _mv(rot, _cross(f, rec))
 
 
-def thesis_angles(desc: RobotDescription, q, a2_offset: bool = False):
+def thesis_sign(desc: RobotDescription, a6_fixed: bool = False) -> np.ndarray:
+    """Axis signs (6,) of the thesis' mapping: the description's, except that the thesis turns
+    theta6 with +A6 (theta6 = A6 + 90 deg) where the published URDF turns it with -A6."""
+    sign = np.array(desc.sign, dtype=float)
+    if not a6_fixed:
+        sign[5] = 1.0
+    return sign
+
+
+def thesis_angles(desc: RobotDescription, q, a2_offset: bool = False, a6_fixed: bool = False):
     """The thesis' full DH angles theta (6, M) [rad] from controller axes q (6, M) [rad].
 
     The thesis calls dhtrafo(A1, A2, A3 - 90 deg, ...), i.e. the right angles except theta2,
-    which lacks its +90 deg (error 1) unless ``a2_offset``.
+    which lacks its +90 deg (error 1) unless ``a2_offset``, and theta6, which turns with +A6.
     """
-    sign = desc.sign[:, None]
+    sign = thesis_sign(desc, a6_fixed)[:, None]
     off = np.radians(desc.offset_deg + desc.theta_offset_deg)[:, None]
     theta = sign * q + off
     if not a2_offset:
@@ -76,7 +85,7 @@ def thesis_kernel(
 ):
     """Kernel (q, qd, qdd) -> tau, arrays (6, M), controller rad in, the thesis' Nm out.
 
-    ``fixed`` switches single errors off (for tests): any of ``{1, 2, 3, 4, "cross"}``; with
+    ``fixed`` switches single errors off (for tests): any of ``{1, 2, 3, 4, "cross", "a6"}``; with
     all of them fixed the kernel is the right rigid-body model.
     """
     if inertia.frame != "base-at-pose":
@@ -102,10 +111,10 @@ def thesis_kernel(
     rae = [x[:, None] for x in rae]
     rec = [x[:, None] for x in rec]
     z = _Z[:, None]
-    sign1 = desc.sign[:, None]
+    sign1 = thesis_sign(desc, "a6" in fixed)[:, None]
 
     def kernel(q, qd, qdd):
-        theta = thesis_angles(desc, q, a2_offset=1 in fixed)
+        theta = thesis_angles(desc, q, a2_offset=1 in fixed, a6_fixed="a6" in fixed)
         if 4 in fixed:
             qd = qd * sign1
             qdd = qdd * sign1

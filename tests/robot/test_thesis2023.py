@@ -93,13 +93,13 @@ def test_saving_of_the_adjusted_point_is_about_11_7_percent():
 def test_all_errors_fixed_is_the_rigid_model(compensation):
     desc = load_robot()
     rigid = build_dynamics(compensation=compensation)
-    kernel = thesis_kernel(desc, desc.inertia(), compensation, frozenset({1, 2, 3, 4, "cross"}))
+    kernel = thesis_kernel(desc, desc.inertia(), compensation, frozenset({1, 2, 3, 4, "cross", "a6"}))
     rng = np.random.default_rng(4)
     q = np.radians(rng.uniform(desc.axis_min_deg, desc.axis_max_deg, (30, 6)))
     qd, qdd = rng.uniform(-2, 2, (30, 6)), rng.uniform(-6, 6, (30, 6))
     np.testing.assert_allclose(kernel(q.T, qd.T, qdd.T).T, rigid.torques(q, qd, qdd), atol=1e-8)
     for error in (1, 2, 3, 4, "cross"):  # and each error on its own changes the torques
-        one = thesis_kernel(desc, desc.inertia(), compensation, frozenset({1, 2, 3, 4, "cross"} - {error}))
+        one = thesis_kernel(desc, desc.inertia(), compensation, frozenset({1, 2, 3, 4, "cross", "a6"} - {error}))
         assert np.abs(one(q.T, qd.T, qdd.T).T - rigid.torques(q, qd, qdd)).max() > 1.0
 
 
