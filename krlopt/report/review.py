@@ -25,6 +25,7 @@ from .diff import FileDiff, tree_diff
 
 AXES = tuple(f"a{i}" for i in range(1, 7))
 RESIM_TOLERANCE = 0.005  # relative energy difference above which a move gets a note
+LIMIT_TOLERANCE = 0.01  # deg/s: a via on an active speed limit (rounded into KRL) is not a violation
 _WORD = re.compile(r"[A-Za-z_$][A-Za-z0-9_$]*")
 _PDAT_ACT = re.compile(r"PDAT_ACT\s*=\s*([A-Za-z_$][A-Za-z0-9_$]*)", re.IGNORECASE)
 
@@ -233,7 +234,7 @@ def _num(value, digits: int = 1) -> str:
     value = float(value)
     if not np.isfinite(value):
         return "-"
-    return f"{value:.{digits}f}"
+    return f"{round(value, digits) + 0.0:.{digits}f}"  # + 0.0: no "-0.0"
 
 
 def _environment():
@@ -245,6 +246,7 @@ def _environment():
                       autoescape=select_autoescape(["html", "html.j2"], default_for_string=True),
                       undefined=StrictUndefined, trim_blocks=True, lstrip_blocks=True)
     env.filters["num"] = _num
+    env.globals["tol"] = LIMIT_TOLERANCE
     return env
 
 
@@ -305,19 +307,38 @@ def render_review(moves: list[ReviewMove], diffs: list[FileDiff], meta: dict, *,
 # ---------------------------------------------------------------- collecting from two trees
 
 
-def _program_context(job, record: MoveResult):
-    """VEL %, tool and load of a move as the pipeline sees them; (100, None, None) if unknown."""
+@dataclass
+class _Context:
+    vel_percent: float = 100.0
+    tool: object = None
+    load: object = None
+    start_deg: np.ndarray | None = None  # the move's real start when the record holds the via instead
+
+
+def _program_context(job, record: MoveResult, desc) -> _Context:
+    """VEL %, tool and load of a move as the pipeline sees them (defaults when unknown).
+
+    When the record's start equals its via point (the pipeline took krlopt's via as the start
+    of the move after it), the start is resolved again from the via motion's own start.
+    """
     try:
-        from ..jointspace import motion_context
+        from ..emit.plan import existing_via
+        from ..jointspace import motion_context, resolve_point
         from ..krl import load_config, parse_program
 
         program = parse_program(job.src, job.dat)
         motion = next(m for m in program.motions if m.line == record.line)
         config = load_config(job.config) if job.config else None
         ctx = motion_context(program, motion, config)
-        return (motion.vel_percent or 100.0), ctx.tool, ctx.load
+        out = _Context(motion.vel_percent or 100.0, ctx.tool, ctx.load)
+        if np.allclose(_axes(record.start), _axes(record.via), atol=1e-6):
+            via = existing_via(program, motion)
+            if via is not None and via.start is not None and via.start.known:
+                point = resolve_point(desc, program, via.start.point, via.start.literal, ctx, motion=via)
+                out.start_deg = np.asarray(point.axes, dtype=float)
+        return out
     except (ImportError, KrlError, StopIteration):
-        return 100.0, None, None
+        return _Context()
 
 
 def _relative(error: dict, root: Path) -> dict:
@@ -340,6 +361,7 @@ def collect_review(orig: Path | str, out: Path | str, settings) -> ReviewData:
     from ..batch import collect_inputs, program_jobs
     from ..motion.simulate import simulate
     from ..pipeline import process_program
+    from ..robot.description import load_robot
     from ..robot.dynamics import build_dynamics
 
     orig, out = Path(orig), Path(out)
@@ -364,14 +386,21 @@ def collect_review(orig: Path | str, out: Path | str, settings) -> ReviewData:
             if not (record.via_name and record.via and record.start and record.end and record.duration_s):
                 data.other_moves.append(record)
                 continue
-            vel, tool, load = _program_context(job, record)
-            dyn = build_dynamics(settings.robot, inertia=settings.inertia, payload=load,
+            desc = load_robot(settings.robot)
+            ctx = _program_context(job, record, desc)
+            dyn = build_dynamics(desc, inertia=settings.inertia, payload=ctx.load,
                                  compensation=settings.compensation, model=settings.model)
-            args = (_axes(record.start), _axes(record.end))
+            start = _axes(record.start) if ctx.start_deg is None else ctx.start_deg
             kw = dict(duration=record.duration_s, step=settings.step_s, energy_model=record.energy_model,
-                      vel_percent=vel, tool=tool)
-            before = simulate(dyn, *args, None, **kw)
-            after = simulate(dyn, *args, _axes(record.via), **kw)
-            data.moves.append(review_move(record, before, after, dyn.desc, files))
+                      vel_percent=ctx.vel_percent, tool=ctx.tool)
+            before = simulate(dyn, start, _axes(record.end), None, **kw)
+            after = simulate(dyn, start, _axes(record.end), _axes(record.via), **kw)
+            if ctx.start_deg is not None:  # the record's energies are of the wrong move
+                record = replace(record, energy_initial_j=None, energy_optimized_j=None)
+            move = review_move(record, before, after, dyn.desc, files)
+            if ctx.start_deg is not None:
+                move.notes.append("the pipeline reported the via point as this move's start; the start "
+                                  "was resolved from the via motion's predecessor and re-simulated")
+            data.moves.append(move)
     data.meta["warnings"] = "; ".join(warnings) if warnings else ""
     return data

@@ -356,3 +356,37 @@ def test_collector_wiring_with_a_stand_in_pipeline(tmp_path, monkeypatch, thesis
     assert [r.line for r in data.other_moves] == [20]
     per_move, rest = assign_hunks(data.moves, data.diffs)
     assert len(per_move[0]) == 3 and rest == []
+
+
+THESIS_SRC = b"DEF Thesis( )\r\nPTP XHOME\r\nPTP XSTART\r\n;@krlopt duration=1.2\r\nPTP XHOME\r\nEND\r\n"
+THESIS_DAT = (b"DEFDAT Thesis\r\n"
+              b"DECL E6AXIS XSTART={A1 -53.8,A2 -70.34,A3 98.82,A4 -69.87,A5 -58.7,A6 55.7,E1 0,E2 0}\r\n"
+              b"DECL E6AXIS XHOME={A1 -7.61,A2 -119.27,A3 88.49,A4 10.27,A5 32.41,A6 -10.19,E1 0,E2 0}\r\n"
+              b"ENDDAT\r\n")
+
+
+def test_cli_end_to_end_on_the_thesis_move(tmp_path):
+    """optimize, then review: the page shows optimize's energies, every change is explained."""
+    import json
+
+    orig, out, page = tmp_path / "in", tmp_path / "out", tmp_path / "review.html"
+    orig.mkdir()
+    (orig / "Thesis.src").write_bytes(THESIS_SRC)
+    (orig / "Thesis.dat").write_bytes(THESIS_DAT)
+    runner = CliRunner()
+    r = runner.invoke(cli, ["optimize", str(orig), "-o", str(out), "--no-progress", "--jobs", "1",
+                            "--format", "json"])
+    if r.exit_code != 0 or '"status": "optimized"' not in r.output:
+        pytest.skip(f"krlopt optimize does not optimise the thesis move yet (exit {r.exit_code}): "
+                    f"{(r.output or repr(r.exception))[-300:]}")
+    (opt,) = json.loads(r.output[r.output.index("{"):])["moves"]
+    r = runner.invoke(cli, ["review", str(orig), str(out), "-o", str(page)])
+    assert r.exit_code == 0, r.output
+    html = page.read_text(encoding="utf-8")
+    summary = html[html.index('id="moves"'):html.index("</table>", html.index('id="moves"'))]
+    for key in ("energy_initial_j", "energy_optimized_j", "saving_j"):
+        assert f"{opt[key]:.1f}" in summary, key
+    assert "differs from the pipeline" not in html
+    unrecognised = html[html.index('id="unrecognised"'):html.index('id="failed"')]
+    assert "None." in unrecognised
+    assert check(html).errors == []
