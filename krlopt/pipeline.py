@@ -15,9 +15,17 @@ from pathlib import Path
 
 import numpy as np
 
+from .emit import existing_via, plan_via_points, via_values
 from .errors import KrlError, LocatedError
 from .jointspace import motion_context, resolve_point
+from .krl.config import load_config
+from .krl.parse import parse_program
+from .motion.duration import estimate_duration
+from .motion.simulate import simulate
+from .optimize.solve import optimize_via
 from .results import FileResult, MoveResult
+from .robot.description import load_robot
+from .robot.dynamics import build_dynamics
 
 SAVING_THRESHOLD_J = 0.5  # below this a via point is not worth writing
 AXES = tuple(f"a{i}" for i in range(1, 7))
@@ -76,8 +84,6 @@ def _error_dict(exc: BaseException, default_file: str | None) -> dict:
 def _load_config(path: Path | None):
     if path is None:
         return None
-    from .krl import load_config
-
     return load_config(path)
 
 
@@ -115,12 +121,6 @@ def _why_not_optimisable(motion) -> str | None:
 
 def _optimise_move(program, job, motion, config, settings: Settings, record: MoveResult, existing):
     """Fill ``record`` for one motion; returns the via axis values to write (or None)."""
-    from .motion.duration import estimate_duration
-    from .motion.simulate import simulate
-    from .optimize import optimize_via
-    from .robot.description import load_robot
-    from .robot.dynamics import build_dynamics
-
     desc = load_robot(settings.robot)
     ctx_end = motion_context(program, motion, config)
     start_name = motion.start.point
@@ -145,14 +145,15 @@ def _optimise_move(program, job, motion, config, settings: Settings, record: Mov
         record.status, record.reason = "unchanged", "start and end coincide: nothing to optimise"
         return None
     if existing is not None and not settings.update:
-        via = np.asarray(existing.axes, dtype=float)
+        via = np.asarray(via_values(program, existing), dtype=float)
+        existing_name = existing.target[1:]
         before = simulate(dyn, start.axes, end.axes, None, duration, settings.step_s,
                           settings.energy_model, vel, tool=ctx_end.tool)
         after = simulate(dyn, start.axes, end.axes, via, duration, settings.step_s,
                          settings.energy_model, vel, tool=ctx_end.tool)
         record.status = "unchanged"
-        record.reason = f"via point {existing.name} already written by krlopt (use --update to re-optimise)"
-        record.via, record.via_name = _axes_dict(via), existing.name
+        record.reason = f"via point {existing_name} already written by krlopt (use --update to re-optimise)"
+        record.via, record.via_name = _axes_dict(via), existing_name
         _fill_energies(record, before.energy_j, after.energy_j)
         record.speed_margin_min_deg_s = round(after.speed_margin_min_deg_s, 3)
         return None
@@ -166,10 +167,14 @@ def _optimise_move(program, job, motion, config, settings: Settings, record: Mov
         "status": str(getattr(result.status, "value", result.status)),
     }
     _fill_energies(record, result.energy_initial_j, result.energy_optimized_j)
-    record.speed_margin_min_deg_s = _round(result.speed_margin_min_deg_s, 3)
+    record.speed_margin_min_deg_s = _round(result.speed_margin_deg_s, 3)
     record.max_tcp_deviation_mm = _round(result.max_tcp_deviation_mm, 2)
     via = np.asarray(result.via_deg, dtype=float)
     record.via = _axes_dict(via)
+    status = str(getattr(result.status, "value", result.status))
+    if status in ("failed", "infeasible-start"):
+        record.status, record.reason, record.via = "skipped", result.message, None
+        return None
     problem = _unsafe(desc, result, via, max_dev)
     if problem:
         record.status, record.reason, record.via = "skipped", problem, None
@@ -202,7 +207,7 @@ def _unsafe(desc, result, via, max_dev) -> str | None:
         desc.check_axes(via, "via point")
     except KrlError as exc:
         return str(exc)
-    for name in ("speed_margin_min_deg_s", "torque_margin_min_nm", "acc_margin_min_deg_s2"):
+    for name in ("speed_margin_deg_s", "torque_margin_nm", "acc_margin_deg_s2"):
         margin = getattr(result, name, None)
         if margin is not None and margin < -1e-6:
             return f"via point violates a limit ({name} = {margin:.3f})"
@@ -223,8 +228,6 @@ def process_program(job: ProgramJob, settings: Settings) -> ProgramOutcome:
     outcome = ProgramOutcome()
     main_rel = job.src_rel or job.dat_rel
     try:
-        from .krl import parse_program
-
         program = parse_program(job.src, job.dat) if job.src else None
     except KrlError as exc:
         outcome.files.append(FileResult(main_rel, "failed", error=_error_dict(exc, main_rel)))
@@ -254,8 +257,6 @@ def process_program(job: ProgramJob, settings: Settings) -> ProgramOutcome:
                 record.status = "skipped"
             continue
         try:
-            from .emit import existing_via
-
             existing = existing_via(program, motion)
             via = _optimise_move(program, job, motion, config, settings, record, existing)
         except KrlError as exc:
@@ -283,32 +284,23 @@ def _plan_writes(program, job, settings, to_write, outcome: ProgramOutcome) -> N
     if settings.dry_run:
         result.status = "dry-run"
         return
-    from .emit import plan_via_points, update_via_point
-
+    inserts = [(m, r, v) for m, r, v, e in to_write if e is None]
+    updates = [(e, r, v) for _, r, v, e in to_write if e is not None]
     try:
-        updates = [(m, r, v, e) for m, r, v, e in to_write if e is not None]
-        inserts = [(m, r, v, e) for m, r, v, e in to_write if e is None]
-        if updates:
-            edit = None
-            for _motion, record, via, existing in updates:
-                edit = update_via_point(program, existing, via)
-                record.via_name = existing.name
-            src_bytes, dat_bytes = program.src.raw, edit.dat_bytes
-        else:
-            src_bytes, dat_bytes = program.src.raw, program.dat.source.raw if program.dat else None
-        if inserts:
-            edit = plan_via_points(program, [(m, v) for m, _, v, _ in inserts])
-            for (_, record, _, _), name, rounded in zip(inserts, edit.via_names, edit.via_values,
-                                                          strict=True):
-                record.via_name = name
-                record.via = _axes_dict(rounded)
-            src_bytes, dat_bytes = edit.src_bytes, edit.dat_bytes
+        edit = plan_via_points(program, [(m, v) for m, _, v in inserts],
+                               updates=[(e, v) for e, _, v in updates])
     except KrlError as exc:
         for record in optimized:
             record.status, record.reason = "failed", f"not written: {str(exc).splitlines()[0]}"
             record.via = None
         result.status, result.error = "failed", _error_dict(exc, main_rel)
         return
+    # the edit lists the inserted vias first, then the updated ones, each in the order given
+    for record, planned in zip([r for _, r, _ in inserts] + [r for _, r, _ in updates], edit.vias,
+                               strict=True):
+        record.via_name = planned.name
+        record.via = _axes_dict(planned.via_deg)
+    src_bytes, dat_bytes = edit.src_bytes, edit.dat_bytes
     if src_bytes != program.src.raw:
         outcome.outputs[job.src_rel] = src_bytes
     if job.dat_rel and dat_bytes is not None and dat_bytes != program.dat.source.raw:

@@ -100,26 +100,24 @@ def kleben() -> None:
     write(folder / "$config.dat", CONFIG_KLEBEN, "\r\n")
 
 
-CONFIG_KLEBEN = """\
-&ACCESS RV
-&PARAM DISKPATH = KRC:\\R1\\System
-DEFDAT  $CONFIG
-;FOLD TOOL/BASE/LOAD DATA (KlebenSeitenwand: no tool mounted, as in the 2023 thesis)
-DECL FRAME TOOL_DATA[16]
-TOOL_DATA[1]={X 0.0,Y 0.0,Z 0.0,A 0.0,B 0.0,C 0.0}
-DECL CHAR TOOL_NAME[16,24]
-TOOL_NAME[1,]="Flansch"
-DECL FRAME BASE_DATA[32]
-BASE_DATA[1]={X 0.0,Y 0.0,Z 0.0,A 0.0,B 0.0,C 0.0}
-DECL LOAD LOAD_DATA[16]
-LOAD_DATA[1]={M 0.0,CM {X 0.0,Y 0.0,Z 0.0,A 0.0,B 0.0,C 0.0},J {X 0.0,Y 0.0,Z 0.0}}
-;ENDFOLD
-ENDDAT
-"""
+def config_dat(title: str, tools: dict[int, Frame], bases: dict[int, Frame], loads: dict[int, str]) -> str:
+    """A $config.dat with the given TOOL_DATA/BASE_DATA/LOAD_DATA entries."""
+    lines = ["&ACCESS RV", "&PARAM DISKPATH = KRC:\\R1\\System", "DEFDAT  $CONFIG",
+             f";FOLD TOOL/BASE/LOAD DATA ({title})", "DECL FRAME TOOL_DATA[16]"]
+    lines += [f"TOOL_DATA[{n}]={frame(f)}" for n, f in tools.items()]
+    lines += ["DECL FRAME BASE_DATA[32]"] + [f"BASE_DATA[{n}]={frame(f)}" for n, f in bases.items()]
+    lines += ["DECL LOAD LOAD_DATA[16]"] + [f"LOAD_DATA[{n}]={v}" for n, v in loads.items()]
+    return "\n".join(lines + [";ENDFOLD", "ENDDAT", ""])
+
+
+NO_LOAD = "{M 0.0,CM {X 0.0,Y 0.0,Z 0.0,A 0.0,B 0.0,C 0.0},J {X 0.0,Y 0.0,Z 0.0}}"
+CONFIG_KLEBEN = config_dat("KlebenSeitenwand: no tool mounted, as in the 2023 thesis",
+                           {1: Frame()}, {1: Frame()}, {1: NO_LOAD})
 
 # --- a palletising cell: 150 kg gripper load, tool and base frames ------------------------
 PAL_TOOL = Frame(0.0, 0.0, 420.0, 0.0, 0.0, 0.0)
 PAL_BASE = Frame(1800.0, -900.0, 0.0, 90.0, 0.0, 0.0)
+GRIPPER_LOAD = "{M 150.0,CM {X 0.0,Y 0.0,Z 260.0,A 0.0,B 0.0,C 0.0},J {X 12.0,Y 12.0,Z 18.0}}"
 PAL_HOME = (0.0, -100.0, 100.0, 0.0, 60.0, 0.0)
 PAL_PICK_ABOVE = (-40.0, -75.0, 95.0, 0.0, 70.0, -40.0)
 PAL_PICK = (-40.0, -67.0, 100.0, 0.0, 57.0, -40.0)
@@ -151,15 +149,9 @@ def palettieren() -> None:
                 "DECL E6AXIS XZWISCHEN={A1 -60.0,A2 -85.0,A3 105.0,A4 0.0,A5 50.0,A6 -60.0}",
                 "ENDDAT", ""]
     write(folder / "Umsetzen.dat", "\n".join(umsetzen), "\n")
-    config = (CONFIG_KLEBEN
-              .replace("KlebenSeitenwand: no tool mounted, as in the 2023 thesis",
-                       "Palettieren: vacuum gripper with a 150 kg layer")
-              .replace('TOOL_NAME[1,]="Flansch"', f'TOOL_DATA[2]={frame(PAL_TOOL)}\nTOOL_NAME[2,]="Greifer"')
-              .replace("BASE_DATA[1]={X 0.0,Y 0.0,Z 0.0,A 0.0,B 0.0,C 0.0}", f"BASE_DATA[1]={frame(PAL_BASE)}")
-              .replace("LOAD_DATA[1]={M 0.0,CM {X 0.0,Y 0.0,Z 0.0,A 0.0,B 0.0,C 0.0},J {X 0.0,Y 0.0,Z 0.0}}",
-                       "LOAD_DATA[1]={M 0.0,CM {X 0.0,Y 0.0,Z 0.0,A 0.0,B 0.0,C 0.0},J {X 0.0,Y 0.0,Z 0.0}}\n"
-                       "LOAD_DATA[2]={M 150.0,CM {X 0.0,Y 0.0,Z 260.0,A 0.0,B 0.0,C 0.0},"
-                       "J {X 12.0,Y 12.0,Z 18.0}}"))
+    config = config_dat("Palettieren: vacuum gripper with a 150 kg layer",
+                        {1: Frame(), 2: PAL_TOOL}, {1: PAL_BASE},
+                        {1: NO_LOAD, 2: GRIPPER_LOAD})
     write(folder / "$config.dat", config, "\r\n")
 
 

@@ -99,7 +99,8 @@ def test_all_errors_fixed_is_the_rigid_model(compensation):
     qd, qdd = rng.uniform(-2, 2, (30, 6)), rng.uniform(-6, 6, (30, 6))
     np.testing.assert_allclose(kernel(q.T, qd.T, qdd.T).T, rigid.torques(q, qd, qdd), atol=1e-8)
     for error in (1, 2, 3, 4, "cross"):  # and each error on its own changes the torques
-        one = thesis_kernel(desc, desc.inertia(), compensation, frozenset({1, 2, 3, 4, "cross", "a6"} - {error}))
+        fixed = frozenset({1, 2, 3, 4, "cross", "a6"} - {error})
+        one = thesis_kernel(desc, desc.inertia(), compensation, fixed)
         assert np.abs(one(q.T, qd.T, qdd.T).T - rigid.torques(q, qd, qdd)).max() > 1.0
 
 
