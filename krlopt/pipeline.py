@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from .emit import existing_via, plan_via_points, via_values
-from .errors import KrlError, LocatedError
+from .errors import KrlDataError, KrlError, LocatedError
 from .jointspace import motion_context, resolve_point
 from .krl.config import load_config
 from .krl.parse import parse_program
@@ -123,12 +123,16 @@ def _optimise_move(program, job, motion, config, settings: Settings, record: Mov
     """Fill ``record`` for one motion; returns the via axis values to write (or None)."""
     desc = load_robot(settings.robot)
     ctx_end = motion_context(program, motion, config)
-    start_name = motion.start.point
+    # the move starts where the motion before it ends; when krlopt already put its via point
+    # there, the move (original path) starts where the motion before the via point ends
+    first = existing if existing is not None else motion
+    if not first.start.known:
+        raise KrlDataError(f"start not known ({first.start.reason})", *_where_motion(program, first))
     start_ctx = ctx_end
-    prev = _previous_motion(program, motion)
+    prev = _previous_motion(program, first)
     if prev is not None:
         start_ctx = motion_context(program, prev, config)
-    start = resolve_point(desc, program, start_name, motion.start.literal, start_ctx, motion=motion)
+    start = resolve_point(desc, program, first.start.point, first.start.literal, start_ctx, motion=first)
     end = resolve_point(desc, program, motion.target, motion.target_literal, ctx_end,
                         near=start.axes, motion=motion)
     record.start, record.end = _axes_dict(start.axes), _axes_dict(end.axes)
@@ -156,6 +160,8 @@ def _optimise_move(program, job, motion, config, settings: Settings, record: Mov
         record.via, record.via_name = _axes_dict(via), existing_name
         _fill_energies(record, before.energy_j, after.energy_j)
         record.speed_margin_min_deg_s = round(after.speed_margin_min_deg_s, 3)
+        deviation = np.linalg.norm(after.tcp_mm(desc) - before.tcp_mm(desc), axis=1).max()
+        record.max_tcp_deviation_mm = round(float(deviation), 2)
         return None
     result = optimize_via(dyn, start.axes, end.axes, duration=duration, step=settings.step_s,
                           energy_model=settings.energy_model, vel_percent=vel, tool=ctx_end.tool,
@@ -186,6 +192,11 @@ def _optimise_move(program, job, motion, config, settings: Settings, record: Mov
         return None
     record.status = "optimized"
     return via
+
+
+def _where_motion(program, motion):
+    path = program.src.path if program.src is not None else None
+    return path, motion.statement.line, motion.statement.column
 
 
 def _round(value, digits):
