@@ -312,31 +312,19 @@ class _Context:
     vel_percent: float = 100.0
     tool: object = None
     load: object = None
-    start_deg: np.ndarray | None = None  # the move's real start when the record holds the via instead
 
 
-def _program_context(job, record: MoveResult, desc) -> _Context:
-    """VEL %, tool and load of a move as the pipeline sees them (defaults when unknown).
-
-    When the record's start equals its via point (the pipeline took krlopt's via as the start
-    of the move after it), the start is resolved again from the via motion's own start.
-    """
+def _program_context(job, record: MoveResult) -> _Context:
+    """VEL %, tool and load of a move as the pipeline sees them (defaults when unknown)."""
     try:
-        from ..emit.plan import existing_via
-        from ..jointspace import motion_context, resolve_point
+        from ..jointspace import motion_context
         from ..krl import load_config, parse_program
 
         program = parse_program(job.src, job.dat)
         motion = next(m for m in program.motions if m.line == record.line)
         config = load_config(job.config) if job.config else None
         ctx = motion_context(program, motion, config)
-        out = _Context(motion.vel_percent or 100.0, ctx.tool, ctx.load)
-        if np.allclose(_axes(record.start), _axes(record.via), atol=1e-6):
-            via = existing_via(program, motion)
-            if via is not None and via.start is not None and via.start.known:
-                point = resolve_point(desc, program, via.start.point, via.start.literal, ctx, motion=via)
-                out.start_deg = np.asarray(point.axes, dtype=float)
-        return out
+        return _Context(motion.vel_percent or 100.0, ctx.tool, ctx.load)
     except (ImportError, KrlError, StopIteration):
         return _Context()
 
@@ -387,20 +375,14 @@ def collect_review(orig: Path | str, out: Path | str, settings) -> ReviewData:
                 data.other_moves.append(record)
                 continue
             desc = load_robot(settings.robot)
-            ctx = _program_context(job, record, desc)
+            ctx = _program_context(job, record)
             dyn = build_dynamics(desc, inertia=settings.inertia, payload=ctx.load,
                                  compensation=settings.compensation, model=settings.model)
-            start = _axes(record.start) if ctx.start_deg is None else ctx.start_deg
+            start = _axes(record.start)
             kw = dict(duration=record.duration_s, step=settings.step_s, energy_model=record.energy_model,
                       vel_percent=ctx.vel_percent, tool=ctx.tool)
             before = simulate(dyn, start, _axes(record.end), None, **kw)
             after = simulate(dyn, start, _axes(record.end), _axes(record.via), **kw)
-            if ctx.start_deg is not None:  # the record's energies are of the wrong move
-                record = replace(record, energy_initial_j=None, energy_optimized_j=None)
-            move = review_move(record, before, after, dyn.desc, files)
-            if ctx.start_deg is not None:
-                move.notes.append("the pipeline reported the via point as this move's start; the start "
-                                  "was resolved from the via motion's predecessor and re-simulated")
-            data.moves.append(move)
+            data.moves.append(review_move(record, before, after, dyn.desc, files))
     data.meta["warnings"] = "; ".join(warnings) if warnings else ""
     return data
