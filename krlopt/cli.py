@@ -19,7 +19,24 @@ from .errors import KrlError
 EXIT_OK, EXIT_PARTIAL, EXIT_USAGE = 0, 1, 2
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+class KrlErrorEdge(click.ClickException):
+    """A krlopt error reaching the command line: one ``Error: ...`` line, exit code 2."""
+
+    exit_code = 2
+
+
+class KrlGroup(click.Group):
+    """The command group; turns :class:`KrlError` into :class:`KrlErrorEdge` for every command,
+    so tests through ``CliRunner`` see exactly what a user sees."""
+
+    def invoke(self, ctx: click.Context):
+        try:
+            return super().invoke(ctx)
+        except KrlError as exc:
+            raise KrlErrorEdge(str(exc)) from None
+
+
+@click.group(cls=KrlGroup, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="krlopt")
 def cli() -> None:
     """Energy-optimal via points for KUKA KRL PTP moves, without costing cycle time.
