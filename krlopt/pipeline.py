@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from .emit import existing_via, plan_via_points, via_values
+from .emit.plan import round_via
 from .errors import KrlDataError, KrlError, LocatedError
 from .jointspace import motion_context, resolve_point
 from .krl.config import load_config
@@ -69,8 +70,10 @@ class ProgramOutcome:
     outputs: dict[str, bytes] = field(default_factory=dict)  # relative output path -> bytes
 
 
-def _axes_dict(values) -> dict[str, float]:
-    return {k: round(float(v), 6) for k, v in zip(AXES, values, strict=True)}
+def _axes_dict(values, digits: int | None = 6) -> dict[str, float]:
+    """``{"a1": .., ..., "a6": ..}``; ``digits=None`` keeps the values exactly (written vias)."""
+    return {k: float(v) if digits is None else round(float(v), digits)
+            for k, v in zip(AXES, values, strict=True)}
 
 
 def _error_dict(exc: BaseException, default_file: str | None) -> dict:
@@ -157,7 +160,7 @@ def _optimise_move(program, job, motion, config, settings: Settings, record: Mov
                          settings.energy_model, vel, tool=ctx_end.tool)
         record.status = "unchanged"
         record.reason = f"via point {existing_name} already written by krlopt (use --update to re-optimise)"
-        record.via, record.via_name = _axes_dict(via), existing_name
+        record.via, record.via_name = _axes_dict(via, digits=None), existing_name
         _fill_energies(record, before.energy_j, after.energy_j)
         record.speed_margin_min_deg_s = round(after.speed_margin_min_deg_s, 3)
         deviation = np.linalg.norm(after.tcp_mm(desc) - before.tcp_mm(desc), axis=1).max()
@@ -176,7 +179,7 @@ def _optimise_move(program, job, motion, config, settings: Settings, record: Mov
     record.speed_margin_min_deg_s = _round(result.speed_margin_deg_s, 3)
     record.max_tcp_deviation_mm = _round(result.max_tcp_deviation_mm, 2)
     via = np.asarray(result.via_deg, dtype=float)
-    record.via = _axes_dict(via)
+    record.via = _axes_dict(round_via(via)[0], digits=None)  # as it would be written
     status = str(getattr(result.status, "value", result.status))
     if status in ("failed", "infeasible-start"):
         record.status, record.reason, record.via = "skipped", result.message, None
@@ -310,7 +313,7 @@ def _plan_writes(program, job, settings, to_write, outcome: ProgramOutcome) -> N
     for record, planned in zip([r for _, r, _ in inserts] + [r for _, r, _ in updates], edit.vias,
                                strict=True):
         record.via_name = planned.name
-        record.via = _axes_dict(planned.via_deg)
+        record.via = _axes_dict(planned.via_deg, digits=None)
     src_bytes, dat_bytes = edit.src_bytes, edit.dat_bytes
     if src_bytes != program.src.raw:
         outcome.outputs[job.src_rel] = src_bytes
