@@ -135,12 +135,12 @@ class ViaProblem:
         return ev
 
     def _torque_jacobian(self, ev: Evaluation) -> np.ndarray:
-        """d tau / d via (N, 6, 6) [Nm/deg]. Axis j of the via moves (q, qd, qdd)_j along
-        the via basis, so this is six directional derivatives: ``dyn.jvp`` (complex step,
-        6 directions instead of 18) for model variants other than "rigid", whose
-        ``dyn.derivatives`` is Pinocchio's analytic loop and measured faster (3 vs 8 ms)."""
+        """d tau / d via (N, 6, 6) [Nm/deg]. Axis j of the via moves (q, qd, qdd)_j along the
+        via basis, so this is six directional derivatives: ``dyn.jvp`` where the dynamics has
+        one (compiled forward-mode tangents for the rigid model, 0.5 ms at 301 samples; complex
+        step for thesis2023), else the chain rule through ``dyn.derivatives``."""
         b = self.basis
-        if hasattr(self.dyn, "jvp") and getattr(self.dyn, "variant", "rigid") != "rigid":
+        if hasattr(self.dyn, "jvp"):
             eye = np.eye(6)[:, None, :] * DEG  # (6 directions, 1, 6 axes)
             d = self.dyn.jvp(ev.q, ev.qd, ev.qdd, eye * b.pos[None, :, 1:2], eye * b.vel[None, :, 1:2],
                              eye * b.acc[None, :, 1:2])  # (6 directions, N, 6 axes)

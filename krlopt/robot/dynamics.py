@@ -4,16 +4,15 @@ Everything here is in CONTROLLER axes A1..A6 (rad, rad/s, rad/s^2 in; Nm out), w
 chosen so that P_i = tau_i * qd_i is the mechanical power of axis i: angles go to the model as
 theta = sign * A + offset and torques come back multiplied by ``sign``.
 
-Implementation (measured with ``benchmarks/bench_dynamics.py``, 301 samples, shared 2-core box;
-quiet / loaded): ``torques`` numpy kernel 1.3 / 2.0 ms, per-sample ``pin.rnea`` loop 1.0 / 1.7 ms;
-full derivatives: per-sample ``pin.computeRNEADerivatives`` loop 2.3 / 4.4 ms, complex step
-12.6 / 28 ms; ``jvp`` along the 6 via-point directions 6.2 / 8.6 ms. So:
-- ``torques``: the numpy recursive Newton-Euler over the 6 links on (M,) component arrays
-  (``RigidKernel``), no per-sample loop; NOT yet faster than the pin loop and above the
-  0.5 ms target (Python overhead of ~1000 small array operations). ``torques_reference`` is the
-  per-sample ``pin.rnea`` loop, the baseline and the second implementation tests compare with.
-- ``derivatives`` (rigid): the per-sample ``pin.computeRNEADerivatives`` loop (fastest measured);
-  ``derivatives_complex_step`` (exact to rounding) serves ``thesis2023`` and ``jvp``.
+Implementation (``benchmarks/bench_dynamics.py``, 301 samples, shared 2-core box):
+- rigid ``torques``, ``jvp``, ``derivatives``: the compiled RNEA of :mod:`.fast_rnea` (numba,
+  all samples in one call; forward-mode tangents): about 0.1 ms for torques, 0.5 ms for the
+  6 via-point directions, 1.5 ms for all 18 derivative directions. The per-sample ``pin.rnea``
+  loop (``torques_reference``, 1.0 ms) and ``pin.computeRNEADerivatives`` loop
+  (``derivatives_reference``, 2.3 ms) stay as the baseline and the second implementation.
+- the numpy recursion ``RigidKernel`` (1.3 ms, no per-sample loop) is a third implementation:
+  ``derivatives_complex_step`` differentiates it by complex step (exact to rounding); the
+  ``thesis2023`` variant has its own numpy kernel and uses complex step for ``jvp``.
 - Weight compensation (description ``[compensation]``): the static gravity torque that the
   listed links (2 and 3) cause at the listed axis (2) is subtracted from that axis' torque,
   computed in the same recursion (not the wrist links, not the payload).
@@ -30,6 +29,7 @@ import pinocchio as pin
 from ..errors import RobotError
 from ..krl.model import Load
 from .description import RobotDescription, load_robot
+from .fast_rnea import FastRnea
 from .payload import load_inertia
 from .pinocchio_model import build_model
 
@@ -209,6 +209,7 @@ class Dynamics:
     compensation: bool
     kernel: object = field(repr=False)
     comp_model: pin.Model | None = field(default=None, repr=False)
+    fast: FastRnea | None = field(default=None, repr=False)  # compiled kernel (rigid model only)
 
     @staticmethod
     def _stack(*arrays):
@@ -221,6 +222,8 @@ class Dynamics:
     def torques(self, q, qd, qdd) -> np.ndarray:
         """Axis torques (N, 6) [Nm] for q (N, 6) [rad], qd [rad/s], qdd [rad/s^2]."""
         q, qd, qdd = self._stack(q, qd, qdd)
+        if self.fast is not None:
+            return self.fast.torques(*self._to_model(q, qd, qdd)) * self.desc.sign
         return self.kernel(q.T, qd.T, qdd.T).T
 
     def gravity(self, q) -> np.ndarray:
@@ -231,6 +234,20 @@ class Dynamics:
 
     def jvp(self, q, qd, qdd, dq, dqd, dqdd) -> np.ndarray:
         """Directional derivatives (K, N, 6) of the torques along K directions (K, N, 6) each."""
+        return self.torques_jvp(q, qd, qdd, dq, dqd, dqdd)[1]
+
+    def torques_jvp(self, q, qd, qdd, dq, dqd, dqdd) -> tuple[np.ndarray, np.ndarray]:
+        """Torques (N, 6) and :meth:`jvp` (K, N, 6) in one pass."""
+        if self.fast is None:
+            return self.torques(q, qd, qdd), self._jvp_complex_step(q, qd, qdd, dq, dqd, dqdd)
+        q, qd, qdd = self._stack(q, qd, qdd)
+        s = self.desc.sign
+        dirs = (s * np.asarray(x, dtype=float) for x in (dq, dqd, dqdd))
+        tau, dtau = self.fast.tangents(*self._to_model(q, qd, qdd), *dirs)
+        return tau * s, dtau * s
+
+    def _jvp_complex_step(self, q, qd, qdd, dq, dqd, dqdd) -> np.ndarray:
+        """:meth:`jvp` by complex step through the numpy kernel."""
         q, qd, qdd = self._stack(q, qd, qdd)
         dq, dqd, dqdd = (np.asarray(x, dtype=float) for x in (dq, dqd, dqdd))
         k = np.broadcast_shapes(dq.shape, dqd.shape, dqdd.shape)[0]
@@ -245,9 +262,12 @@ class Dynamics:
 
     def derivatives(self, q, qd, qdd) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """dtau/dq, dtau/dqd, dtau/dqdd, each (N, 6, 6) with [k, i, j] = d tau_i / d x_j."""
-        if self.variant == "rigid":
-            return self.derivatives_reference(q, qd, qdd)  # measured fastest, see module docstring
-        return self.derivatives_complex_step(q, qd, qdd)
+        if self.fast is None:
+            return self.derivatives_complex_step(q, qd, qdd)
+        q, qd, qdd = self._stack(q, qd, qdd)
+        s = self.desc.sign
+        scale = s[:, None] * s[None, :]  # d(s_i tau_i)/d(A_j) = s_i dtau_i/dtheta_j s_j
+        return tuple(d * scale for d in self.fast.derivatives(*self._to_model(q, qd, qdd)))
 
     def derivatives_complex_step(self, q, qd, qdd) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """:meth:`derivatives` by complex-step differentiation of the numpy kernel (18 directions)."""
@@ -258,7 +278,7 @@ class Dynamics:
         dirs_q = np.concatenate((eye, zero, zero))
         dirs_qd = np.concatenate((zero, eye, zero))
         dirs_qdd = np.concatenate((zero, zero, eye))
-        d = self.jvp(q, qd, qdd, dirs_q, dirs_qd, dirs_qdd)  # (18, N, 6)
+        d = self._jvp_complex_step(q, qd, qdd, dirs_q, dirs_qd, dirs_qdd)  # (18, N, 6)
         d = d.reshape(3, 6, n, 6).transpose(0, 2, 3, 1)  # (3, N, i, j)
         return d[0], d[1], d[2]
 
@@ -364,12 +384,15 @@ def build_dynamics(
         for j in range(1, 7):
             if j not in desc.compensation_links:
                 comp_model.inertias[j] = pin.Inertia.Zero()
+    fast = None
     if model == "rigid":
         kernel = _rigid_kernel(desc, pin_model, compensation)
+        axis = None if comp_model is None else int(desc.compensation_axis) - 1
+        fast = FastRnea.from_model(pin_model, comp_model, axis)
     else:
         from .thesis2023 import thesis_kernel
 
         kernel = thesis_kernel(desc, inert, compensation)
-    dyn = Dynamics(desc, pin_model, model, bool(compensation), kernel, comp_model)
+    dyn = Dynamics(desc, pin_model, model, bool(compensation), kernel, comp_model, fast)
     _CACHE[key] = dyn
     return dyn
