@@ -128,13 +128,63 @@ def check_output(outdir: Path, paths: list[Path]) -> Path:
         if root.is_file() and out == root_dir:
             raise OutputError(f"output folder {outdir} is the folder of the input {p}")
     if out.exists() and not out.is_dir():
-        raise OutputError(f"output {outdir} exists and is not a folder")
+        raise OutputError(f"output {outdir} exists and is not a folder: give another -o")
     probe = out
     while not probe.exists():
         probe = probe.parent
+    if not probe.is_dir():
+        raise OutputError(f"output folder {outdir} cannot be made: {probe} is a file, not a folder")
     if not os.access(probe, os.W_OK | os.X_OK):
-        raise OutputError(f"output folder {outdir} is not writable")
+        raise OutputError(f"output folder {outdir} is not writable ({probe}): choose another -o "
+                          "or fix its permissions")
     return out
+
+
+def _write_outputs(out: Path, files, jobs, outputs: dict[str, bytes], batch: Batch, copy, write) -> None:
+    """Write changed programs and copy every other file; a failure is recorded, not raised.
+
+    A program's .dat is written before its .src; when the .dat cannot be written the .src is
+    copied unchanged, so no written .src ever uses a via point its .dat lacks.
+    """
+    dat_of = {j.src_rel: j.dat_rel for j in jobs if j.src_rel and j.dat_rel}
+    failed: set[str] = set()
+    order = sorted(files, key=lambda f: f.rel in dat_of)  # every .src with a .dat partner last
+    for f in order:
+        target = out / f.rel
+        new = outputs.get(f.rel)
+        if new is not None and dat_of.get(f.rel) in failed:
+            new = None
+            _fail_file(batch, f, "via points not written: the .dat could not be written")
+        try:
+            if new is not None:
+                write(target, new)
+            else:
+                copy(f.path, target)
+        except KrlError as exc:
+            failed.add(f.rel)
+            _fail_file(batch, f, f"not copied to the output: {exc}")
+
+
+def _fail_file(batch: Batch, f: InputFile, message: str) -> None:
+    for move in batch.moves:
+        if move.file == f.rel and move.status == "optimized":
+            move.status, move.reason = "failed", message
+    batch.files.append(FileResult(f.rel, "failed", error={"file": str(f.path), "line": None,
+                                                          "column": None, "message": message}))
+    batch.errors.append(f"{f.path}: {message}")
+
+
+def failed_file_rows(files: list[FileResult]) -> list[MoveResult]:
+    """One ``failed`` report row per file that failed as a whole (it has no move rows)."""
+    rows = []
+    for fr in files:
+        if fr.status != "failed" or not fr.error:
+            continue
+        e = fr.error
+        where = ":".join(str(x) for x in (e.get("file"), e.get("line"), e.get("column")) if x)
+        rows.append(MoveResult(program=Path(fr.file or "").stem, file=fr.file, line=e.get("line"),
+                               point=None, status="failed", reason=f"{where}: {e.get('message')}"))
+    return rows
 
 
 def run_batch(paths, outdir, settings: Settings, config=None, n_jobs=None, scheduler=None,
@@ -169,17 +219,13 @@ def run_batch(paths, outdir, settings: Settings, config=None, n_jobs=None, sched
             where = ":".join(str(x) for x in (e.get("file"), e.get("line"), e.get("column")) if x)
             batch.errors.append(f"{where}: {e.get('message')}")
     if out is not None:
-        for f in files:
-            target = out / f.rel
-            if f.rel in outputs:
-                write_atomic(target, outputs[f.rel])
-            else:
-                copy_file_atomic(f.path, target)
         for fr in batch.files:
             fr.output = str(out / fr.file) if fr.file else None
+        _write_outputs(out, files, jobs, outputs, batch, copy_file_atomic, write_atomic)
     batch.summary = summary_of(batch.moves, batch.files)
     if report_path is not None:
-        write_atomic(Path(report_path), report_csv(ranked(batch.moves) if settings.all_ptp else batch.moves))
+        rows = (ranked(batch.moves) if settings.all_ptp else batch.moves) + failed_file_rows(batch.files)
+        write_atomic(Path(report_path), report_csv(rows))
     failed = batch.summary["failed"] + batch.summary["files_failed"]
     done = len(batch.files) - batch.summary["files_failed"]
     batch.exit_code = 0 if not failed else (1 if done > 0 or batch.summary["optimized"] else 2)

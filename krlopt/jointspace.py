@@ -52,6 +52,23 @@ def _where(program: Program, decl: Declaration | None, motion: Motion | None):
     return None, None, None
 
 
+def _dat_hint(program: Program, name: str) -> str:
+    """What to do about an undeclared point: which file should declare it."""
+    if program.dat is None:
+        src = program.src.path.name if program.src is not None else program.name
+        return (f"{src} has no .dat beside it: put {program.name}.dat next to it "
+                f"or declare {name} in the .src")
+    return f"declare {name} in {program.dat.source.path.name}"
+
+
+def _duplicates(program: Program, name: str) -> list[Declaration]:
+    """Every real declaration (not an assignment) of ``name`` in the .dat and the .src."""
+    decls = (program.dat.declarations if program.dat is not None else []) + program.src_declarations
+    key = name.upper()
+    return [d for d in decls if d.name.upper() == key and d.index is None
+            and not d.text.lstrip().upper().startswith(key)]
+
+
 def _finite(value, what: str, where) -> float:
     if value is None or isinstance(value, bool) or not isinstance(value, (int, float)):
         raise KrlDataError(f"{what} is missing or not a number", *where)
@@ -135,15 +152,25 @@ def resolve_point(
         if not type_name:
             type_name = "E6AXIS" if agg.get("A1") is not None else "E6POS"
     elif decl is None:
-        raise KrlDataError(f"point {name} is not declared in the .dat or .src", *where)
+        raise KrlDataError(f"point {name} is not declared in the .dat or .src ({_dat_hint(program, name)})",
+                           *where)
     elif not isinstance(decl.value, Aggregate):
         raise KrlDataError(f"point {name} has no value (declared without an initialiser)", *where)
     else:
         agg, type_name = decl.value, decl.type_name.upper()
+        twins = _duplicates(program, name)
+        if len(twins) > 1:
+            lines = ", ".join(str(d.span.line) for d in twins)
+            raise KrlDataError(f"point {name} is declared {len(twins)} times (lines {lines}): "
+                               "keep one declaration", *_where(program, twins[1], None))
     label = name or "literal target"
     if type_name in AXIS_TYPES:
         axes = axes_of(agg, label, where)
-        desc.check_axes(axes, f"{label}")
+        try:
+            desc.check_axes(axes, f"{label}")
+        except KrlError as exc:
+            raise KrlDataError(f"{exc} (software limits of {desc.name}: correct or re-teach the point)",
+                               *where) from None
         return JointPoint(axes, name, "axis")
     if type_name not in CARTESIAN_TYPES:
         raise KrlDataError(f"point {label} is of type {type_name}, not an axis or Cartesian point", *where)

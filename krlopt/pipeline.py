@@ -23,6 +23,7 @@ from .krl.config import load_config
 from .krl.parse import parse_program
 from .motion.duration import estimate_duration
 from .motion.simulate import simulate
+from .motion.trajectory import midpoint
 from .optimize.solve import optimize_via
 from .results import FileResult, MoveResult
 from .robot.description import load_robot
@@ -185,10 +186,16 @@ def _optimise_move(program, job, motion, config, settings: Settings, record: Mov
         record.status, record.reason, record.via = "skipped", result.message, None
         return None
     problem = _unsafe(desc, result, via, max_dev)
+    if not problem:
+        via, problem, checked = written_via(dyn, start.axes, end.axes, via, duration, settings.step_s,
+                                            vel, ctx_end.tool, max_dev)
     if problem:
         record.status, record.reason, record.via = "skipped", problem, None
         record.energy_optimized_j, record.saving_j, record.saving_pct = record.energy_initial_j, 0.0, 0.0
         return None
+    record.via = _axes_dict(via, digits=None)
+    _fill_energies(record, result.energy_initial_j, checked.energies[settings.energy_model])
+    record.speed_margin_min_deg_s = _round(checked.speed_margin_min_deg_s, 3)
     if not record.saving_j or record.saving_j < settings.min_saving_j:
         record.status = "unchanged"
         record.reason = f"no saving above {settings.min_saving_j} J: the original path is kept"
@@ -229,6 +236,54 @@ def _unsafe(desc, result, via, max_dev) -> str | None:
     if max_dev is not None and dev is not None and dev > max_dev + 1e-6:
         return f"TCP deviation {dev:.1f} mm beyond --max-deviation {max_dev:g} mm"
     return None
+
+
+def limit_breach(desc, sim, reference=None, max_dev: float | None = None) -> str | None:
+    """Why the simulated move ``sim`` must not run (None when it is safe), checked at every
+    sample: finite numbers, axis ranges, speed <= limit x VEL %, |torque| <= limit, |acc| <=
+    limit (when the robot has them), TCP distance to ``reference`` (the original path) <= max_dev."""
+    arrays = (sim.q, sim.qd, sim.qdd, sim.tau, sim.power)
+    if not all(np.all(np.isfinite(a)) for a in arrays):
+        return "the path through the via point has non-finite values"
+    checks = [("axis range", np.maximum(desc.axis_min_deg - sim.q, sim.q - desc.axis_max_deg), "deg"),
+              ("speed limit", np.abs(sim.qd) - sim.speed_limit_deg_s, "deg/s"),
+              ("torque limit", np.abs(sim.tau) - np.asarray(desc.torque_nm, dtype=float), "Nm")]
+    if desc.acceleration_deg_s2 is not None:
+        checks.append(("acceleration limit", np.abs(sim.qdd) - desc.acceleration_deg_s2, "deg/s^2"))
+    for what, excess, unit in checks:
+        if excess.max() > 0.0:
+            k, i = np.unravel_index(int(np.argmax(excess)), excess.shape)
+            return (f"the path through the via point breaks the {what} of A{i + 1} by "
+                    f"{excess[k, i]:.3g} {unit} at t = {sim.t[k]:.3f} s")
+    if max_dev is not None and reference is not None:
+        desc_dev = float(np.linalg.norm(sim.tcp_mm(desc) - reference.tcp_mm(desc), axis=1).max())
+        if not desc_dev <= max_dev:
+            return f"TCP deviation {desc_dev:.1f} mm beyond --max-deviation {max_dev:g} mm"
+    return None
+
+
+def written_via(dyn, start, end, via, duration, step, vel, tool, max_dev, tries: int = 24):
+    """The via as it will be written (float32-rounded), re-simulated on its own and checked by
+    :func:`limit_breach`; a rounding that breaks a limit by a hair is pulled towards the
+    midpoint (the original path) until it holds. Returns (via (6,), problem, simulation)."""
+    desc = dyn.desc
+    start, end = np.asarray(start, dtype=float), np.asarray(end, dtype=float)
+    mid = midpoint(start, end)
+    reference = simulate(dyn, start, end, None, duration, step, vel_percent=vel, tool=tool) \
+        if max_dev is not None else None
+    problem, sim, candidate = "not checked", None, np.asarray(via, dtype=float)
+    for k in range(tries):
+        shrink = 0.0 if k == 0 else 1e-7 * 2.0 ** k
+        candidate = np.asarray(round_via(mid + (np.asarray(via, dtype=float) - mid) * (1 - shrink))[0])
+        try:
+            desc.check_axes(candidate, "via point")
+        except KrlError as exc:
+            return candidate, str(exc), None
+        sim = simulate(dyn, start, end, candidate, duration, step, vel_percent=vel, tool=tool)
+        problem = limit_breach(desc, sim, reference, max_dev)
+        if problem is None:
+            return candidate, None, sim
+    return candidate, problem, sim
 
 
 def _previous_motion(program, motion):

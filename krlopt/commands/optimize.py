@@ -59,10 +59,14 @@ def command(paths, outdir, all_ptp, robot, inertia, model, energy_model, config_
     batch = run_batch(list(paths), outdir, settings, config=config_path, n_jobs=n_jobs,
                       scheduler=scheduler, report_path=report_path, progress=progress)
     if fmt == "json":
-        click.echo(json_dumps(batch_document(batch.moves, batch.files, batch.summary)))
+        doc = batch_document(batch.moves, batch.files, batch.summary)
+        doc["warnings"] = list(batch.warnings)
+        click.echo(json_dumps(doc))
     else:
         if batch.moves:
             click.echo(moves_table(batch.moves))
+        for error in batch.errors:
+            click.echo(f"failed: {error}")
         s = batch.summary
         click.echo(
             f"{s['moves']} move(s): {s['optimized']} optimized, {s['unchanged']} unchanged, "

@@ -94,8 +94,14 @@ def scan_paths(paths, all_ptp: bool = False) -> dict:
                             "flagged": flagged, "start_known": m.start.known, "end_known": end_known,
                             "end": end, "reason": reason})
         programs.append({"name": program.name, "src": str(files.src) if files.src else None,
-                         "dat": str(files.dat) if files.dat else None, "motions": motions})
+                         "dat": str(files.dat) if files.dat else None, "motions": motions,
+                         "data_only": files.src is None})
     return {"programs": programs, "errors": errors}
+
+
+def symlink_warnings(paths) -> list[str]:
+    """One warning per symbolic link below ``paths``: links are never followed."""
+    return [f"{link}: symbolic link, not followed" for link in discover_all(paths).symlinks]
 
 
 def _literal(m: Motion) -> str | None:
@@ -107,6 +113,9 @@ def _literal(m: Motion) -> str | None:
 def _table(doc: dict) -> str:
     rows = [("PROGRAM", "LINE", "KIND", "TARGET", "FLAG", "START", "END", "REASON")]
     for prog in doc["programs"]:
+        if prog.get("data_only"):
+            rows.append((prog["name"], "-", "DATA", "", "", "", "",
+                         f"data only: no .src beside {prog['dat']}"))
         for m in prog["motions"]:
             end = m["end"] if m["end_known"] else "no"
             rows.append((prog["name"], str(m["line"]), m["kind"], (m["target"] or "")[:32],
@@ -147,6 +156,8 @@ def command(paths, all_ptp, fmt) -> None:
     for err in doc["errors"]:
         where = ":".join(str(x) for x in (err["file"], err["line"], err["column"]) if x is not None)
         click.echo(f"Error: {where}: {err['message']}", err=True)
+    for warning in symlink_warnings(paths):
+        click.echo(f"Warning: {warning}", err=True)
     if not doc["programs"]:
         if not doc["errors"]:
             click.echo("Error: no KRL programs found", err=True)

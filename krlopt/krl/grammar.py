@@ -32,13 +32,29 @@ def caret_context(text: str, line: int, column: int) -> str:
     return f"{src_line}\n{' ' * max(column - 1, 0)}^"
 
 
+def _is_end(exc: UnexpectedInput) -> bool:
+    return isinstance(exc, UnexpectedToken) and exc.token.type == "$END"
+
+
+def _at_cut_end(text: str, line: int) -> bool:
+    """The error is on the last line of a text that has no final newline."""
+    return bool(text) and not text.endswith(("\n", "\r")) and line >= text.count("\n") + 1
+
+
+def _missing_end(text: str, what: str) -> str:
+    """What the end of a text lacks: END for an open DEF, ENDDAT for DEFDAT."""
+    if "data" in what:
+        return "ENDDAT missing (truncated file?)"
+    return "END of a DEF, or ENDIF/ENDFOR/... of a block, missing (truncated file?)"
+
+
 def syntax_error(exc: UnexpectedInput, text: str, source, what: str = "KRL") -> KrlSyntaxError:
     """A located :class:`KrlSyntaxError` for a Lark parse error in ``text``."""
     line, column = getattr(exc, "line", -1), getattr(exc, "column", -1)
-    if isinstance(exc, UnexpectedEOF) or line is None or line < 1:
+    if isinstance(exc, UnexpectedEOF) or line is None or line < 1 or _is_end(exc):
         lines = text.splitlines() or [""]
         line, column = len(lines), len(lines[-1]) + 1
-        message = f"unexpected end of {what}"
+        message = f"unexpected end of {what}: {_missing_end(text, what)}"
     elif isinstance(exc, UnexpectedCharacters):
         message = f"unexpected character {text[exc.pos_in_stream]!r} in {what}"
     elif isinstance(exc, UnexpectedToken):
@@ -48,5 +64,7 @@ def syntax_error(exc: UnexpectedInput, text: str, source, what: str = "KRL") -> 
         message = f"unexpected {shown} in {what}" + (f" (expected {', '.join(expected)})" if expected else "")
     else:
         message = f"syntax error in {what}"
+    if "end of" not in message and _at_cut_end(text, line):
+        message += ": the file ends in this line without a newline (truncated? copy it again)"
     return KrlSyntaxError(message, path=source, line=line, column=column,
                           context=caret_context(text, line, column))

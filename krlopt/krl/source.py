@@ -70,10 +70,14 @@ def newline_style(text: str) -> tuple[str, bool]:
 def decode_source(raw: bytes, path: Path | str = "<input>", encoding: str | None = None) -> SourceFile:
     """A :class:`SourceFile` for bytes ``raw`` (``encoding`` overrides the detection)."""
     path = Path(path)
+    if raw.startswith((b"\xff\xfe", b"\xfe\xff")) or (len(raw) > 3 and raw[1:4:2] == b"\x00\x00"):
+        raise KrlEncodingError("UTF-16 encoded file: save it as ANSI (cp1252) or UTF-8, as the "
+                               "controller writes KRL files", path=path, line=1)
     if b"\x00" in raw:
         offset = raw.index(b"\x00")
         line = raw.count(b"\n", 0, offset) + 1
-        raise KrlEncodingError("binary file (NUL byte), not a KRL text file", path=path, line=line)
+        raise KrlEncodingError("binary file (NUL byte), not a KRL text file: is it damaged or not "
+                               "a .src/.dat?", path=path, line=line)
     bom = raw.startswith(_BOM)
     if encoding is None:
         encoding, bom = detect_encoding(raw)
