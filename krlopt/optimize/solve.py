@@ -31,6 +31,10 @@ START_FRACTIONS = (
 )
 ADJUSTMENTS = (None, "thesis")
 TORQUE_SCREEN = 0.5  # torque rows with margin 1 - |tau|/limit below this go to SLSQP first
+TORQUE_SAFETY = 1e-6  # SLSQP sees 1 - |tau|/limit - this: its optimum on a torque limit stays inside
+ROW_ROUNDS = 3  # solves with more torque rows when the result comes near unscreened ones
+PULL_BACK_STEPS = 20  # bisection steps towards the midpoint for a candidate that breaks a limit
+DEFAULT_STARTS = 3  # the most starts ``starts=None`` runs (see optimize_via)
 
 
 class _Deviation:
@@ -76,7 +80,7 @@ def optimize_via(
     max_deviation_mm: float | None = None,
     tool=None,
     adjust: str | None = None,
-    starts: int = 3,
+    starts: int | None = None,
     maxiter: int = 100,
     ftol: float = 1e-8,
     smoothing_w: float = 1.0,
@@ -85,8 +89,10 @@ def optimize_via(
     """Find the energy-optimal via point of the move start -> end [controller deg].
 
     ``duration`` [s] defaults to the synchronous-PTP estimate; ``starts`` counts the midpoint
-    plus ``starts - 1`` fixed interior points; ``adjust="thesis"`` applies eq. 5.13 to the
-    optimum; ``deviation=False`` skips the TCP deviation figure (no kinematics needed).
+    plus ``starts - 1`` fixed interior points; ``None`` (default) starts at the midpoint only and
+    adds further starts (up to :data:`DEFAULT_STARTS`) only while a solve is in doubt: it failed,
+    did not converge, or its result broke a limit and had to be pulled back. ``adjust="thesis"``
+    applies eq. 5.13 to the optimum; ``deviation=False`` skips the TCP deviation figure.
     """
     t0 = time.perf_counter()
     if adjust not in ADJUSTMENTS:
@@ -130,6 +136,9 @@ def optimize_via(
         m = prob.margins(mid)
         return finish(Status.INFEASIBLE_START, f"the original path breaks a limit: margins {m}", mid)
 
+    if energy_model != "regen" and e0 <= 0.0:  # dc-bus and per-axis energies are never negative
+        return finish(Status.NO_IMPROVEMENT, "the original path needs no energy", mid)
+
     lower, upper = prob.lower, prob.upper
     free = upper - lower > 1e-9
     template = np.clip(mid, lower, upper)
@@ -150,7 +159,7 @@ def optimize_via(
     def torque_rows(rows):
         return {
             "type": "ineq",
-            "fun": lambda x: prob.torque_constraint(full(x))[rows],
+            "fun": lambda x: prob.torque_constraint(full(x))[rows] - TORQUE_SAFETY,
             "jac": lambda x: prob.torque_constraint_jacobian(full(x))[rows][:, free] * width,
         }
 
@@ -173,8 +182,7 @@ def optimize_via(
         constraints.append({"type": "ineq", "fun": dev_fun, "jac": dev_jac})
 
     x_starts = [(template[free] - lo_f) / np.where(free, upper - lower, 1.0)[free]]
-    for frac in START_FRACTIONS[: max(starts, 1) - 1]:
-        x_starts.append(np.asarray(frac, dtype=float)[free])
+    x_starts += [np.asarray(frac, dtype=float)[free] for frac in START_FRACTIONS]
 
     def run(x0, rows):
         cons = constraints + ([torque_rows(rows)] if rows is not None and rows.any() else [])
@@ -190,44 +198,65 @@ def optimize_via(
                 options={"maxiter": maxiter, "ftol": ftol},
             )
 
-    best_via, best_e, iterations, failures, messages = mid, e0, 0, 0, []
+    def solve_from(x0):
+        """SLSQP from x0 with the torque rows near their limit; rows that come near their limit at
+        the result are added and the solve resumed there (SLSQP's cost grows with the rows)."""
+        rows = None if prob.torque_limit is None else prob.torque_constraint(full(x0)) < TORQUE_SCREEN
+        nit = 0
+        for _ in range(ROW_ROUNDS):
+            res = run(x0, rows)
+            nit += int(res.nit)
+            if rows is None or not np.all(np.isfinite(res.x)):
+                break
+            margin = prob.torque_constraint(full(res.x))
+            more = rows | (margin < TORQUE_SCREEN)
+            if margin.min() >= 0.0 or more.sum() == rows.sum():
+                break
+            rows, x0 = more, res.x
+        return res, nit
+
+    def pull_back(cand):
+        """``cand`` if it keeps every limit, else the feasible point nearest to it on the segment
+        from the midpoint (bisection), or None; and whether ``cand`` itself was feasible."""
+        if ok(cand):
+            return cand, True
+        lo, hi = 0.0, 1.0
+        for _ in range(PULL_BACK_STEPS):
+            t = 0.5 * (lo + hi)
+            lo, hi = (t, hi) if ok(mid + t * (cand - mid)) else (lo, t)
+        return (mid + lo * (cand - mid) if lo > 0.0 else None), False
+
+    adaptive = starts is None
+    n_max = DEFAULT_STARTS if adaptive else max(int(starts), 1)
+    x_starts = x_starts[:n_max]
+    best_via, best_e, iterations, failures, messages, used = mid, e0, 0, 0, [], 0
     if free.any():
         for x0 in x_starts:
-            # Torque rows: first only those within TORQUE_SCREEN of their limit at the start
-            # point (SLSQP's cost grows with the rows); if the result breaks any sample's
-            # limit, solve again with every row.
-            rows = None
-            if prob.torque_limit is not None:
-                rows = prob.torque_constraint(full(x0)) < TORQUE_SCREEN
+            used += 1
             try:
-                res = run(x0, rows)
-                if rows is not None and not rows.all() and not prob.feasible(full(res.x)):
-                    iterations += int(res.nit)
-                    res = run(x0, np.ones_like(rows))
+                res, nit = solve_from(x0)
             except (ValueError, FloatingPointError, np.linalg.LinAlgError) as exc:
                 failures += 1
                 messages.append(str(exc))
                 continue
-            iterations += int(res.nit)
+            iterations += nit
             messages.append(str(res.message))
             if not np.all(np.isfinite(res.x)):
                 failures += 1
                 continue
-            cand = full(res.x)
-            for _ in range(30):  # pull an infeasible candidate back towards the midpoint
-                if ok(cand):
-                    break
-                cand = mid + 0.5 * (cand - mid)
-            else:
-                continue
-            if adjust == "thesis":
+            cand, clean = pull_back(full(res.x))
+            if cand is not None and adjust == "thesis":
                 cand = _thesis_adjust(cand, mid)
                 if not ok(cand):
-                    continue
-            e = prob.energy(cand)
-            if e < best_e:
-                best_via, best_e = cand, e
-    n = len(x_starts) if free.any() else 0
+                    cand, clean = None, False
+            if cand is not None:
+                e = prob.energy(cand)
+                if e < best_e:
+                    best_via, best_e = cand, e
+            # adaptive: a clean, converged first solve is the answer; doubt buys more starts
+            if adaptive and clean and res.status == 0 and cand is not None:
+                break
+    n = used
     if failures and failures == n:
         return finish(Status.FAILED, "; ".join(messages), mid, iterations, n)
     if best_e < e0 - 1e-9 * max(abs(e0), 1.0):
