@@ -180,7 +180,8 @@ def _optimise_move(program, job, motion, config, settings: Settings, record: Mov
     record.speed_margin_min_deg_s = _round(result.speed_margin_deg_s, 3)
     record.max_tcp_deviation_mm = _round(result.max_tcp_deviation_mm, 2)
     via = np.asarray(result.via_deg, dtype=float)
-    record.via = _axes_dict(round_via(via)[0], digits=None)  # as it would be written
+    finite = bool(np.all(np.isfinite(via)))
+    record.via = _axes_dict(round_via(via)[0], digits=None) if finite else None  # as it would be written
     status = str(getattr(result.status, "value", result.status))
     if status in ("failed", "infeasible-start"):
         record.status, record.reason, record.via = "skipped", result.message, None
@@ -262,10 +263,11 @@ def limit_breach(desc, sim, reference=None, max_dev: float | None = None) -> str
     return None
 
 
-def written_via(dyn, start, end, via, duration, step, vel, tool, max_dev, tries: int = 24):
+def written_via(dyn, start, end, via, duration, step, vel, tool, max_dev, tries: int = 14):
     """The via as it will be written (float32-rounded), re-simulated on its own and checked by
     :func:`limit_breach`; a rounding that breaks a limit by a hair is pulled towards the
-    midpoint (the original path) until it holds. Returns (via (6,), problem, simulation)."""
+    midpoint (the original path) by at most 0.1 % of its offset until it holds (a real breach
+    stays a breach). Returns (via (6,), problem or None, simulation)."""
     desc = dyn.desc
     start, end = np.asarray(start, dtype=float), np.asarray(end, dtype=float)
     mid = midpoint(start, end)

@@ -134,7 +134,8 @@ def test_failure_named_with_file_and_line_in_every_format(batch, name):
     _, _, runs = batch
     words = EXPECTED[name][3]
     doc = json.loads(runs["json"][0].stdout)
-    csv_text = "\n".join(r["reason"] for r in runs["json"][2] if r["program"] == name and r["status"] == "failed")
+    rows = runs["json"][2]
+    csv_text = "\n".join(r["reason"] for r in rows if r["program"] == name and r["status"] == "failed")
     for text in (_json_failure(doc, name), csv_text, runs["table"][0].output):
         assert _where(name) in text, text
         for word in words:
