@@ -27,6 +27,7 @@ from ..motion.trajectory import DEFAULT_STEP_S, basis, boundary, midpoint
 
 DEG = np.pi / 180.0
 _LIMIT_SHRINK = 1e-9  # keep iterates strictly inside linear limits despite rounding
+_AXES = np.arange(6)  # via direction j moves axis j first (and only)
 
 
 @dataclass
@@ -92,6 +93,7 @@ class ViaProblem:
         self.torque_limit = np.asarray(desc.torque_nm, dtype=float) if torque_limits else None
         self.evaluations = 0  # dynamics calls (torques or derivatives)
         self._cache: dict[bytes, Evaluation] = {}
+        self._via_dirs = None  # the six via directions (q, qd, qdd), built on first use
 
         # Box: the thesis bounds (midpoint +- |start - end| / 2) within the axis ranges ...
         half = 0.5 * np.abs(self.end - self.start)
@@ -141,9 +143,10 @@ class ViaProblem:
         step for thesis2023), else the chain rule through ``dyn.derivatives``."""
         b = self.basis
         if hasattr(self.dyn, "jvp"):
-            eye = np.eye(6)[:, None, :] * DEG  # (6 directions, 1, 6 axes)
-            d = self.dyn.jvp(ev.q, ev.qd, ev.qdd, eye * b.pos[None, :, 1:2], eye * b.vel[None, :, 1:2],
-                             eye * b.acc[None, :, 1:2])  # (6 directions, N, 6 axes)
+            if self._via_dirs is None:
+                eye = np.eye(6)[:, None, :] * DEG  # (6 directions, 1, 6 axes)
+                self._via_dirs = tuple(eye * w[None, :, 1:2] for w in (b.pos, b.vel, b.acc))  # (6, N, 6)
+            d = self.dyn.jvp(ev.q, ev.qd, ev.qdd, *self._via_dirs, first=_AXES)  # (6 directions, N, 6 axes)
             return np.asarray(d, dtype=float).transpose(1, 2, 0)
         dq, dqd, dqdd = (np.asarray(x, dtype=float) for x in self.dyn.derivatives(ev.q, ev.qd, ev.qdd))
         return DEG * (

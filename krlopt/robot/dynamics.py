@@ -232,18 +232,21 @@ class Dynamics:
         z = np.zeros_like(q)
         return self.torques(q, z, z)
 
-    def jvp(self, q, qd, qdd, dq, dqd, dqdd) -> np.ndarray:
-        """Directional derivatives (K, N, 6) of the torques along K directions (K, N, 6) each."""
-        return self.torques_jvp(q, qd, qdd, dq, dqd, dqdd)[1]
+    def jvp(self, q, qd, qdd, dq, dqd, dqdd, first=None) -> np.ndarray:
+        """Directional derivatives (K, N, 6) of the torques along K directions (K, N, 6) each.
 
-    def torques_jvp(self, q, qd, qdd, dq, dqd, dqdd) -> tuple[np.ndarray, np.ndarray]:
+        ``first`` (K,): optional hint, the first axis each direction moves (see FastRnea.tangents).
+        """
+        return self.torques_jvp(q, qd, qdd, dq, dqd, dqdd, first)[1]
+
+    def torques_jvp(self, q, qd, qdd, dq, dqd, dqdd, first=None) -> tuple[np.ndarray, np.ndarray]:
         """Torques (N, 6) and :meth:`jvp` (K, N, 6) in one pass."""
         if self.fast is None:
             return self.torques(q, qd, qdd), self._jvp_complex_step(q, qd, qdd, dq, dqd, dqdd)
         q, qd, qdd = self._stack(q, qd, qdd)
         s = self.desc.sign
         dirs = (s * np.asarray(x, dtype=float) for x in (dq, dqd, dqdd))
-        tau, dtau = self.fast.tangents(*self._to_model(q, qd, qdd), *dirs)
+        tau, dtau = self.fast.tangents(*self._to_model(q, qd, qdd), *dirs, first=first)
         return tau * s, dtau * s
 
     def _jvp_complex_step(self, q, qd, qdd, dq, dqd, dqdd) -> np.ndarray:

@@ -257,15 +257,17 @@ class FastRnea:
         cmass, ccom, _ = inertias(comp_model)
         return cls(rot, pos, mass, com, inertia, int(comp_axis), cmass, ccom)
 
-    def _run(self, th, thd, thdd, dth=_NO_DIRS, dthd=_NO_DIRS, dthdd=_NO_DIRS, gravity=True):
+    def _run(self, th, thd, thdd, dth=_NO_DIRS, dthd=_NO_DIRS, dthdd=_NO_DIRS, first=None, gravity=True):
         th, thd, thdd = (np.ascontiguousarray(x, dtype=float) for x in np.broadcast_arrays(th, thd, thdd))
         n = th.shape[0]
         k = np.broadcast_shapes(dth.shape, dthd.shape, dthdd.shape)[0]
         if k:
             dth, dthd, dthdd = (np.ascontiguousarray(np.broadcast_to(x, (k, n, 6)), dtype=float)
                                 for x in (dth, dthd, dthdd))
-            nonzero = (dth != 0).any(axis=1) | (dthd != 0).any(axis=1) | (dthdd != 0).any(axis=1)  # (K, 6)
-            first = np.where(nonzero.any(axis=1), nonzero.argmax(axis=1), 6).astype(np.int64)
+            if first is None:
+                nonzero = (dth != 0).any(axis=1) | (dthd != 0).any(axis=1) | (dthdd != 0).any(axis=1)
+                first = np.where(nonzero.any(axis=1), nonzero.argmax(axis=1), 6)
+            first = np.ascontiguousarray(first, dtype=np.int64)
         else:
             dth = dthd = dthdd = np.zeros((0, n, 6))
             first = _NO_FIRST
@@ -279,10 +281,14 @@ class FastRnea:
         """Model torques (N, 6) [Nm] for theta, theta-dot, theta-ddot (N, 6)."""
         return self._run(th, thd, thdd)[0]
 
-    def tangents(self, th, thd, thdd, dth, dthd, dthdd) -> tuple[np.ndarray, np.ndarray]:
-        """Torques (N, 6) and their directional derivatives (K, N, 6) along (K, N, 6) directions."""
+    def tangents(self, th, thd, thdd, dth, dthd, dthdd, first=None) -> tuple[np.ndarray, np.ndarray]:
+        """Torques (N, 6) and their directional derivatives (K, N, 6) along (K, N, 6) directions.
+
+        ``first`` (K,) may name, per direction, the first joint with a non-zero entry (found from
+        the directions when not given); a wrong hint gives wrong results.
+        """
         return self._run(th, thd, thdd, np.asarray(dth, float), np.asarray(dthd, float),
-                         np.asarray(dthdd, float))
+                         np.asarray(dthdd, float), first)
 
     def derivatives(self, th, thd, thdd) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """dtau/dtheta, dtau/dtheta-dot, dtau/dtheta-ddot (N, 6, 6), [k, i, j] = d tau_i / d x_j."""
@@ -290,7 +296,8 @@ class FastRnea:
         eye = np.broadcast_to(np.eye(6)[:, None, :], (6, n, 6))
         zero = np.zeros((6, n, 6))
         _, d = self.tangents(th, thd, thdd, np.concatenate((eye, zero, zero)),
-                             np.concatenate((zero, eye, zero)), np.concatenate((zero, zero, eye)))
+                             np.concatenate((zero, eye, zero)), np.concatenate((zero, zero, eye)),
+                             np.tile(np.arange(6), 3))
         d = d.reshape(3, 6, n, 6).transpose(0, 2, 3, 1)  # (3, N, i, j)
         return d[0], d[1], d[2]
 
