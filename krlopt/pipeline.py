@@ -263,11 +263,12 @@ def limit_breach(desc, sim, reference=None, max_dev: float | None = None) -> str
     return None
 
 
-def written_via(dyn, start, end, via, duration, step, vel, tool, max_dev, tries: int = 14):
+def written_via(dyn, start, end, via, duration, step, vel, tool, max_dev, tries: int = 11):
     """The via as it will be written (float32-rounded), re-simulated on its own and checked by
-    :func:`limit_breach`; a rounding that breaks a limit by a hair is pulled towards the
-    midpoint (the original path) by at most 0.1 % of its offset until it holds (a real breach
-    stays a breach). Returns (via (6,), problem or None, simulation)."""
+    :func:`limit_breach`. The via is first pulled 1e-6 of its offset towards the midpoint (the
+    original path), so an optimum on an active limit is not pushed over it by the rounding;
+    while it still breaks a limit the pull doubles, up to 0.1 % (a real breach stays a breach).
+    Returns (via (6,), problem or None, simulation)."""
     desc = dyn.desc
     start, end = np.asarray(start, dtype=float), np.asarray(end, dtype=float)
     mid = midpoint(start, end)
@@ -275,7 +276,8 @@ def written_via(dyn, start, end, via, duration, step, vel, tool, max_dev, tries:
         if max_dev is not None else None
     problem, sim, candidate = "not checked", None, np.asarray(via, dtype=float)
     for k in range(tries):
-        shrink = 0.0 if k == 0 else 1e-7 * 2.0 ** k
+        shrink = 1e-6 * 2.0 ** k  # a fixed first step: far above float32 rounding, so the
+        # outcome does not hinge on the last bits of the optimum (same bytes on every worker)
         candidate = np.asarray(round_via(mid + (np.asarray(via, dtype=float) - mid) * (1 - shrink))[0])
         try:
             desc.check_axes(candidate, "via point")
