@@ -258,11 +258,12 @@ class FastRnea:
         return cls(rot, pos, mass, com, inertia, int(comp_axis), cmass, ccom)
 
     def _run(self, th, thd, thdd, dth=_NO_DIRS, dthd=_NO_DIRS, dthdd=_NO_DIRS, first=None, gravity=True):
-        th, thd, thdd = (np.ascontiguousarray(x, dtype=float) for x in np.broadcast_arrays(th, thd, thdd))
+        # fresh writable C arrays: one compiled signature (numba types read-only views apart)
+        th, thd, thdd = (np.array(x, dtype=float, order="C") for x in np.broadcast_arrays(th, thd, thdd))
         n = th.shape[0]
         k = np.broadcast_shapes(dth.shape, dthd.shape, dthdd.shape)[0]
         if k:
-            dth, dthd, dthdd = (np.ascontiguousarray(np.broadcast_to(x, (k, n, 6)), dtype=float)
+            dth, dthd, dthdd = (np.array(np.broadcast_to(x, (k, n, 6)), dtype=float, order="C")
                                 for x in (dth, dthd, dthdd))
             if first is None:
                 nonzero = (dth != 0).any(axis=1) | (dthd != 0).any(axis=1) | (dthdd != 0).any(axis=1)
