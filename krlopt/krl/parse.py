@@ -15,8 +15,9 @@ from lark.exceptions import UnexpectedInput
 
 from ..errors import KrlDataError, KrlSyntaxError
 from .comments import CommentScan, LineTable, is_motion_form, scan_comments
+from .fastdat import fast_declarations
 from .flow import analyse_starts
-from .grammar import parser, syntax_error
+from .grammar import caret_context, parser, syntax_error
 from .model import Aggregate, DatFile, Declaration, Motion, Program, Routine, SourceFile, Span
 from .source import read_source
 from .values import ValueBuilder, parse_aggregate
@@ -34,8 +35,9 @@ def _text_for_parse(text: str) -> str:
     return text if text.endswith("\n") else text + "\n"
 
 
-def _parse_tree(grammar: str, src: SourceFile, what: str) -> Tree:
-    text = _text_for_parse(src.text)
+def _parse_tree(grammar: str, src: SourceFile, what: str, text: str | None = None) -> Tree:
+    """Parse ``text`` (default: the file's text; a same-length variant keeps every position)."""
+    text = _text_for_parse(src.text if text is None else text)
     try:
         return parser(grammar).parse(text)
     except UnexpectedInput as exc:
@@ -136,7 +138,11 @@ class _SrcWalker:
     def routine(self, tree: Tree) -> None:
         head, end = tree.children[0], tree.children[-1]
         m = _ROUTINE.match(str(head))
-        name = m.group(3) if m else str(head).split()[1]
+        if m is None:
+            raise KrlSyntaxError("DEF/DEFFCT without a routine name (write DEF NAME( ))", path=self.src.path,
+                                 line=head.line, column=head.column,
+                                 context=caret_context(self.src.text, head.line, head.column))
+        name = m.group(3)
         kind = m.group(2).upper() if m else "DEF"
         span = self.lines.span(head.start_pos, end.end_pos)
         routine = Routine(name, kind, span, is_global=bool(m and m.group(1)))
@@ -280,20 +286,34 @@ def parse_src(source, encoding: str | None = None) -> Program:
 
 # ---- .dat -------------------------------------------------------------------------------------
 
-def parse_dat(source_or_path, encoding: str | None = None) -> DatFile:
-    """A ``.dat`` file (SourceFile or path) -> :class:`DatFile` with every declaration."""
+def parse_dat(source_or_path, encoding: str | None = None, fast: bool = True) -> DatFile:
+    """A ``.dat`` file (SourceFile or path) -> :class:`DatFile` with every declaration.
+
+    ``fast`` reads flat point/FDAT/PDAT/LDAT lines with :mod:`krlopt.krl.fastdat` (same records,
+    several times faster); ``fast=False`` gives every line to the grammar.
+    """
     src = _source(source_or_path, encoding)
-    tree = _parse_tree("krl_dat", src, "KRL data file")
     lines = LineTable(src.text)
+    quick, text = fast_declarations(src.text, lines) if fast else ([], None)
+    tree = _parse_tree("krl_dat", src, "KRL data file", text)
     values = ValueBuilder()
     decls: list[Declaration] = []
     types: dict[str, str] = {}
     name, public, enddat = Path(src.path).stem, False, None
+    pending = quick[::-1]  # fast records, next one last
+
+    def take_quick(before: int | None):
+        while pending and (before is None or pending[-1].span.start < before):
+            d = pending.pop()
+            types[d.name.upper()] = d.type_name
+            decls.append(d)
 
     def items(children):
         for child in children:
             if not isinstance(child, Tree):
                 continue
+            if pending:
+                take_quick(_start_of(child))
             if child.data == "dat_declaration":
                 for d in declarations_of(child, lines, values):
                     types[d.name.upper()] = d.type_name
@@ -310,14 +330,24 @@ def parse_dat(source_or_path, encoding: str | None = None) -> DatFile:
             name = words[1] if len(words) > 1 else name
             public = any(w.upper() == "PUBLIC" for w in words[2:])
             items(child.children[1:-1])
+            take_quick(child.children[-1].children[0].start_pos)
             end_tok = child.children[-1].children[0]
             enddat = lines.lines_span(end_tok.line, end_tok.line)
         elif isinstance(child, Tree):
             items([child])
+    take_quick(None)
     if enddat is None:
         n = len(src.text)
         enddat = Span(n, n, lines.line_of(n), lines.line_of(n), 1)
     return DatFile(source=src, name=name, declarations=decls, enddat=enddat, is_public=public)
+
+
+def _start_of(tree: Tree) -> int:
+    """Character offset where a .dat item starts."""
+    if not tree.meta.empty:
+        return tree.meta.start_pos
+    tok = next(t for t in tree.scan_values(lambda v: isinstance(v, Token)))
+    return tok.start_pos
 
 
 def _assignment(tree: Tree, lines: LineTable, values: ValueBuilder, types: dict) -> Declaration:
