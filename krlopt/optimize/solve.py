@@ -1,11 +1,15 @@
-"""Solve the via-point problem with scipy's SLSQP from a few deterministic starts.
+"""Solve the via-point problem with scipy's SLSQP from the midpoint (and more starts when in doubt).
 
 The result is never worse than the original path: the midpoint via *is* the original PTP
-move, so a candidate only wins when it is feasible at every sample and saves energy.
+move, so a candidate only wins when it is feasible at every sample and saves energy. A
+candidate that breaks a limit (SLSQP keeps constraints only to its tolerance) is bisected
+back towards the midpoint to the feasible point nearest to it. Torque rows go to SLSQP only
+near their limit and grow from the result (SLSQP's cost grows with its rows). By default
+further fixed starts run only when the midpoint solve fails, does not converge or had to be
+pulled back: on 40 random plant-like moves extra starts never found more than 0.02 J.
 ``max_deviation_mm`` is a nonlinear SLSQP constraint on the TCP distance to the original
 path at every sample (Jacobian by forward differences of the vectorised forward kinematics,
-which has no analytic Jacobian), and is re-checked afterwards: a candidate beyond it is
-pulled back towards the midpoint until it holds.
+built only when the limit is given), and is re-checked afterwards like every limit.
 """
 
 from __future__ import annotations

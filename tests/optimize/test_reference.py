@@ -101,3 +101,35 @@ def test_thesis2023_reproduces_the_thesis_optimum():
     res = optimize_via(dyn, START, END, duration=1.2, energy_model="per-axis", speed_limits=False,
                        torque_limits=False, deviation=False)
     assert res.energy_optimized_j <= 1807.5
+
+
+# Plant-like moves (drawn as benchmarks/plant.py draws them); the first one's SLSQP optimum breaks
+# a torque limit by a hair, which once cost 390 J when the candidate was halved towards the midpoint.
+PLANT_MOVES = [
+    ([73.2, -69.6, 90.92, -38.56, -80.29, -27.99], [-21.97, -107.74, 62.93, 89.85, 27.43, -63.72]),
+    ([-15.61, -61.29, 113.86, 61.96, -19.37, -1.67], [42.41, -106.96, 93.34, -41.14, 68.34, -104.59]),
+    ([-116.51, -63.34, 65.15, 62.09, -23.78, 108.25], [-24.14, -63.18, 93.37, -46.78, 43.46, 41.85]),
+]
+
+
+@pytest.mark.parametrize("start,end", PLANT_MOVES)
+def test_default_starts_find_what_three_starts_find(dyn, start, end):
+    start, end = np.array(start), np.array(end)
+    res = optimize_via(dyn, start, end, deviation=False)  # adaptive: more starts only when in doubt
+    three = optimize_via(dyn, start, end, deviation=False, starts=3)
+    assert three.starts == 3 and 1 <= res.starts <= 3
+    assert res.status.value == "optimized"
+    assert res.energy_optimized_j <= three.energy_optimized_j + 0.05
+    sim = simulate(dyn, start, end, res.via_deg, duration=res.duration_s)
+    assert np.all(np.abs(sim.tau) <= dyn.desc.torque_nm)
+    assert np.all(np.abs(sim.qd) <= dyn.desc.speed_deg_s + 1e-9)
+    assert sim.energy_j == pytest.approx(res.energy_optimized_j)
+
+
+def test_a_move_that_needs_no_energy_is_not_solved(dyn):
+    start = np.array([44.21, -86.81, 73.31, 25.37, -70.72, 46.13])
+    end = np.array([32.49, -91.17, 107.91, -55.08, -19.72, 71.5])
+    assert simulate(dyn, start, end).energies["dc-bus"] == 0.0  # braking all the way: nothing to save
+    res = optimize_via(dyn, start, end, deviation=False)
+    assert res.status.value == "no-improvement" and res.iterations == 0
+    assert np.allclose(res.via_deg, (start + end) / 2)

@@ -83,3 +83,10 @@ def test_thesis_adjustment_averages_the_wrist(dyn):
     assert np.allclose(adj.via_deg[3:], 0.5 * (plain.via_deg[3:] + mid[3:]))
     with pytest.raises(ValueError):
         optimize_via(dyn, START, END, 1.2, STEP, deviation=False, adjust="other")
+
+
+def test_default_is_one_start_when_the_first_solve_is_clean(dyn):
+    res = optimize_via(dyn, START, END, 1.2, STEP, deviation=False)
+    three = optimize_via(dyn, START, END, 1.2, STEP, deviation=False, starts=3)
+    assert res.starts == 1 and three.starts == 3
+    assert res.energy_optimized_j <= three.energy_optimized_j + 1e-3 * abs(three.energy_optimized_j)
