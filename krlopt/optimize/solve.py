@@ -22,7 +22,7 @@ from scipy.optimize import minimize
 
 from ..motion.duration import estimate_duration
 from ..motion.energy import all_energies
-from ..motion.trajectory import DEFAULT_STEP_S, trajectory
+from ..motion.trajectory import DEFAULT_STEP_S
 from .problem import ViaProblem
 from .result import OptimizationResult, Status
 
@@ -36,28 +36,37 @@ START_FRACTIONS = (
 ADJUSTMENTS = (None, "thesis")
 TORQUE_SCREEN = 0.5  # torque rows with margin 1 - |tau|/limit below this go to SLSQP first
 TORQUE_SAFETY = 1e-6  # SLSQP sees 1 - |tau|/limit - this: its optimum on a torque limit stays inside
-ROW_ROUNDS = 3  # solves with more torque rows when the result comes near unscreened ones
+DEVIATION_STRIDE = 10  # with max_deviation_mm, SLSQP first sees every 10th sample's distance ...
+DEVIATION_SCREEN = 0.2  # ... and then every row with 1 - d^2/limit^2 below this at its result
+DEVIATION_SAFETY = 1e-6
+ROW_ROUNDS = 3  # solves with more rows when the result comes near unscreened ones
 PULL_BACK_STEPS = 20  # bisection steps towards the midpoint for a candidate that breaks a limit
 DEFAULT_STARTS = 3  # the most starts ``starts=None`` runs (see optimize_via)
 
 
 class _Deviation:
-    """Max TCP distance [mm] of a via's path to the original one, sample by sample."""
+    """TCP distance [mm] of a via's path to the original one, sample by sample."""
 
     def __init__(self, problem: ViaProblem, tool=None):
         from ..robot.kinematics import tcp_positions
 
         self._fk = tcp_positions
         self.problem, self.tool = problem, tool
-        self.reference = self._positions(problem.mid)
+        self.reference = self._positions(problem.mid[None])[0]
 
-    def _positions(self, via):
+    def _positions(self, vias):
+        """TCP positions (V, N, 3) [mm] of the paths through vias (V, 6) [deg], one FK call."""
         p = self.problem
-        q = trajectory(p.start, p.end, via, p.basis.duration, p.basis.step).q
+        values = np.stack([np.broadcast_to(p.start, vias.shape), vias, np.broadcast_to(p.end, vias.shape)], 1)
+        q = np.einsum("nk,vkj->vnj", p.basis.pos, values)  # (V, N, 6) [deg]
         return np.asarray(self._fk(p.desc, q, tool=self.tool), dtype=float)
 
+    def distances_many(self, vias) -> np.ndarray:
+        """Distances (V, N) [mm] for vias (V, 6) [deg]."""
+        return np.linalg.norm(self._positions(np.asarray(vias, dtype=float)) - self.reference, axis=-1)
+
     def distances(self, via) -> np.ndarray:
-        return np.linalg.norm(self._positions(via) - self.reference, axis=1)
+        return self.distances_many(np.asarray(via, dtype=float)[None])[0]
 
     def max(self, via) -> float:
         return float(self.distances(via).max())
@@ -167,29 +176,44 @@ def optimize_via(
             "jac": lambda x: prob.torque_constraint_jacobian(full(x))[rows][:, free] * width,
         }
 
-    constraints = []
+    n_samples = prob.basis.samples
+    dev_memo: dict[bytes, np.ndarray] = {}
     if max_deviation_mm is not None:
         limit2 = float(max_deviation_mm) ** 2
 
-        def dev_fun(x):
-            return 1.0 - dev.distances(full(x)) ** 2 / limit2
+        def dev_margin(x):
+            """1 - d^2 / limit^2 at every sample (N,), cached per x."""
+            key = np.asarray(x, dtype=float).tobytes()
+            if key not in dev_memo:
+                if len(dev_memo) > 16:
+                    dev_memo.clear()
+                dev_memo[key] = 1.0 - dev.distances(full(x)) ** 2 / limit2
+            return dev_memo[key]
 
         def dev_jac(x, h=1e-6):
-            base = dev_fun(x)
-            cols = []
-            for j in range(len(x)):
-                xh = np.array(x, dtype=float)
-                xh[j] += h if xh[j] + h <= 1.0 else -h
-                cols.append((dev_fun(xh) - base) / (xh[j] - x[j]))
-            return np.column_stack(cols)
+            """Forward differences (N, free) in x, every perturbed path in one FK call."""
+            x = np.asarray(x, dtype=float)
+            steps = np.where(x + h <= 1.0, h, -h)
+            xs = [x] + [x + steps[j] * np.eye(len(x))[j] for j in range(len(x))]
+            d = 1.0 - dev.distances_many(np.array([full(xi) for xi in xs])) ** 2 / limit2  # (1 + free, N)
+            return ((d[1:] - d[0]) / steps[:, None]).T
 
-        constraints.append({"type": "ineq", "fun": dev_fun, "jac": dev_jac})
+        def dev_rows(rows):
+            return {
+                "type": "ineq",
+                "fun": lambda x: dev_margin(x)[rows] - DEVIATION_SAFETY,
+                "jac": lambda x: dev_jac(x)[rows],
+            }
 
     x_starts = [(template[free] - lo_f) / np.where(free, upper - lower, 1.0)[free]]
     x_starts += [np.asarray(frac, dtype=float)[free] for frac in START_FRACTIONS]
 
     def run(x0, rows):
-        cons = constraints + ([torque_rows(rows)] if rows is not None and rows.any() else [])
+        cons = []
+        if rows[0] is not None and rows[0].any():
+            cons.append(torque_rows(rows[0]))
+        if rows[1] is not None and rows[1].any():
+            cons.append(dev_rows(rows[1]))
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
             return minimize(
@@ -202,21 +226,35 @@ def optimize_via(
                 options={"maxiter": maxiter, "ftol": ftol},
             )
 
+    def margins_at(x):
+        """Torque and deviation margins at every row (None where that limit is off)."""
+        return (None if prob.torque_limit is None else prob.torque_constraint(full(x)),
+                None if max_deviation_mm is None else dev_margin(x))
+
     def solve_from(x0):
-        """SLSQP from x0 with the torque rows near their limit; rows that come near their limit at
-        the result are added and the solve resumed there (SLSQP's cost grows with the rows)."""
-        rows = None if prob.torque_limit is None else prob.torque_constraint(full(x0)) < TORQUE_SCREEN
+        """SLSQP from x0 with the torque rows near their limit and every DEVIATION_STRIDE-th
+        deviation row; rows that come near their limit at the result are added and the solve
+        resumed there (SLSQP's cost grows with its rows)."""
+        torque, _ = margins_at(x0)
+        rows = (None if torque is None else torque < TORQUE_SCREEN,
+                None if max_deviation_mm is None else np.arange(n_samples) % DEVIATION_STRIDE == 0)
         nit = 0
         for _ in range(ROW_ROUNDS):
             res = run(x0, rows)
             nit += int(res.nit)
-            if rows is None or not np.all(np.isfinite(res.x)):
+            if not np.all(np.isfinite(res.x)):
                 break
-            margin = prob.torque_constraint(full(res.x))
-            more = rows | (margin < TORQUE_SCREEN)
-            if margin.min() >= 0.0 or more.sum() == rows.sum():
+            grown, broken, more = False, False, []
+            for r, m, screen in zip(rows, margins_at(res.x), (TORQUE_SCREEN, DEVIATION_SCREEN), strict=True):
+                if r is None:
+                    more.append(None)
+                    continue
+                more.append(r | (m < screen))
+                grown |= bool(more[-1].sum() > r.sum())
+                broken |= bool(m.min() < 0.0)
+            if not (broken and grown):
                 break
-            rows, x0 = more, res.x
+            rows, x0 = tuple(more), res.x
         return res, nit
 
     def pull_back(cand):
