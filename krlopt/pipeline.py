@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from .emit import existing_via, plan_via_points, via_values
 from .emit.plan import round_via
@@ -297,7 +298,17 @@ def _previous_motion(program, motion):
 
 
 def process_program(job: ProgramJob, settings: Settings) -> ProgramOutcome:
-    """Process one program; every failure becomes a record, nothing is raised."""
+    """Process one program; every failure becomes a record, nothing is raised.
+
+    BLAS runs single-threaded here: a multi-threaded sum changes the last bits of results,
+    and the optimiser would then find other via points in a Dask worker (which limits BLAS
+    to one thread) than in this process. Batches run in parallel per file instead.
+    """
+    with threadpool_limits(limits=1, user_api="blas"):
+        return _process_program(job, settings)
+
+
+def _process_program(job: ProgramJob, settings: Settings) -> ProgramOutcome:
     outcome = ProgramOutcome()
     main_rel = job.src_rel or job.dat_rel
     try:
