@@ -14,11 +14,11 @@ from pathlib import Path
 
 from .errors import KrlError, OutputError
 from .execute import run_jobs
+from .krl.discover import ProgramFiles, discover_all
 from .pipeline import ProgramJob, Settings
 from .report.moves import ranked, report_csv, summary_of
 from .results import FileResult, MoveResult
 
-PROGRAM_SUFFIXES = {".src", ".dat", ".sub"}
 CONFIG_NAME = "$config.dat"
 
 
@@ -26,6 +26,7 @@ CONFIG_NAME = "$config.dat"
 class InputFile:
     path: Path  # absolute
     rel: str  # output-relative path (forward slashes)
+    program: ProgramFiles | None = None  # the program this .src/.dat/.sub belongs to
 
 
 @dataclass
@@ -47,7 +48,8 @@ def _inside(child: Path, parent: Path) -> bool:
 
 
 def collect_inputs(paths: list[Path], warnings: list[str]) -> list[InputFile]:
-    """Every regular file below the inputs, with its mirrored relative path; links not followed."""
+    """Every regular file below the inputs with its mirrored relative path (sorted; symbolic
+    links are not followed but warned about). Programs are paired by :func:`discover_all`."""
     roots = [Path(p) for p in paths]
     missing = [str(p) for p in roots if not p.exists() and not p.is_symlink()]
     if missing:
@@ -56,29 +58,25 @@ def collect_inputs(paths: list[Path], warnings: list[str]) -> list[InputFile]:
     if len(roots) > 1 and len(set(names)) != len(names):
         raise OutputError("several inputs share a name; their mirrored outputs would collide: "
                           + ", ".join(map(str, roots)))
-    files: list[InputFile] = []
+    found = discover_all([r.resolve() if not r.is_symlink() else r for r in roots])
+    warnings.extend(f"{link}: symbolic link{' to a folder' if link.is_dir() else ''}, not followed"
+                    for link in found.symlinks)
+    # one input folder: its contents; several inputs: a subfolder each (a file keeps its name)
+    prefix = {}
     for root in roots:
-        prefix = "" if len(roots) == 1 else root.resolve().name + "/"
         if root.is_symlink():
-            warnings.append(f"{root}: symbolic link, not followed")
             continue
-        if root.is_file():
-            files.append(InputFile(root.resolve(), prefix + root.name if prefix else root.name))
-            continue
-        base = root.resolve()
-        for dirpath, dirnames, filenames in os.walk(base, followlinks=False):
-            here = Path(dirpath)
-            for d in sorted(dirnames):
-                if (here / d).is_symlink():
-                    warnings.append(f"{here / d}: symbolic link to a folder, not followed")
-            dirnames[:] = sorted(d for d in dirnames if not (here / d).is_symlink())
-            for name in sorted(filenames):
-                path = here / name
-                if path.is_symlink():
-                    warnings.append(f"{path}: symbolic link, not followed")
-                    continue
-                files.append(InputFile(path, prefix + path.relative_to(base).as_posix()))
-    return files
+        base = root.resolve() if root.is_dir() else root.resolve().parent
+        prefix[base] = "" if len(roots) == 1 or not root.is_dir() else root.resolve().name + "/"
+
+    def mirrored(root: Path, path: Path) -> str:
+        return prefix.get(root, "") + path.relative_to(root).as_posix()
+
+    files = [InputFile(path, mirrored(root, path)) for root, path in found.other_files]
+    for program in found.programs:
+        files += [InputFile(path, mirrored(program.root, path), program)
+                  for path in (program.src, program.dat) if path is not None]
+    return sorted(files, key=lambda f: f.rel)
 
 
 def _config_for(src: Path, roots: list[Path], override: Path | None) -> Path | None:
@@ -97,22 +95,17 @@ def _config_for(src: Path, roots: list[Path], override: Path | None) -> Path | N
 
 
 def program_jobs(files: list[InputFile], roots: list[Path], config: Path | None) -> list[ProgramJob]:
-    """Pair .src with .dat (same folder, same stem, any case); .sub files stand alone."""
-    by_key: dict[tuple[Path, str], dict[str, InputFile]] = {}
-    for f in files:
-        suffix = f.path.suffix.lower()
-        if suffix in PROGRAM_SUFFIXES and f.path.name.lower() != CONFIG_NAME:
-            by_key.setdefault((f.path.parent, f.path.stem.lower()), {})[suffix] = f
+    """One job per program with a .src or .sub (a .dat alone holds data only and is copied)."""
+    rel = {f.path: f.rel for f in files}
+    programs = {id(f.program): f.program for f in files if f.program is not None}
     jobs = []
-    for (_, _), parts in sorted(by_key.items(), key=lambda kv: (str(kv[0][0]), kv[0][1])):
-        src = parts.get(".src") or parts.get(".sub")
-        dat = parts.get(".dat")
-        if src is None:
-            continue  # a .dat without .src: data only, copied
+    for program in sorted(programs.values(), key=lambda p: rel[p.src or p.dat]):
+        if program.src is None:
+            continue
         jobs.append(ProgramJob(
-            name=src.path.stem, src=src.path, dat=dat.path if dat else None,
-            src_rel=src.rel, dat_rel=dat.rel if dat else None,
-            config=_config_for(src.path, roots, config),
+            name=program.src.stem, src=program.src, dat=program.dat,
+            src_rel=rel[program.src], dat_rel=rel.get(program.dat) if program.dat else None,
+            config=_config_for(program.src, roots, config),
         ))
     return jobs
 
