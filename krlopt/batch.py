@@ -14,12 +14,10 @@ from pathlib import Path
 
 from .errors import KrlError, OutputError
 from .execute import run_jobs
-from .krl.discover import ProgramFiles, discover_all
+from .krl.discover import ProgramFiles, discover_all, find_config
 from .pipeline import ProgramJob, Settings
 from .report.moves import ranked, report_csv, summary_of
 from .results import FileResult, MoveResult
-
-CONFIG_NAME = "$config.dat"
 
 
 @dataclass
@@ -79,21 +77,6 @@ def collect_inputs(paths: list[Path], warnings: list[str]) -> list[InputFile]:
     return sorted(files, key=lambda f: f.rel)
 
 
-def _config_for(src: Path, roots: list[Path], override: Path | None) -> Path | None:
-    """The $config.dat of a program: --config, else the nearest one up the backup tree."""
-    if override is not None:
-        return override
-    here = src.parent
-    stops = {r.resolve() if r.is_dir() else r.resolve().parent for r in roots}
-    while True:
-        for candidate in (here / CONFIG_NAME, here / "System" / CONFIG_NAME, here / "SYSTEM" / CONFIG_NAME):
-            if candidate.is_file():
-                return candidate
-        if here in stops or here.parent == here:
-            return None
-        here = here.parent
-
-
 def program_jobs(files: list[InputFile], roots: list[Path], config: Path | None) -> list[ProgramJob]:
     """One job per program with a .src or .sub (a .dat alone holds data only and is copied)."""
     rel = {f.path: f.rel for f in files}
@@ -105,7 +88,7 @@ def program_jobs(files: list[InputFile], roots: list[Path], config: Path | None)
         jobs.append(ProgramJob(
             name=program.src.stem, src=program.src, dat=program.dat,
             src_rel=rel[program.src], dat_rel=rel.get(program.dat) if program.dat else None,
-            config=_config_for(program.src, roots, config),
+            config=config if config is not None else find_config(program.src, roots),
         ))
     return jobs
 

@@ -188,3 +188,49 @@ def resolve_point(
     except KrlError as exc:
         raise KrlDataError(f"{label}: {exc}", *where) from None
     return JointPoint(np.asarray(axes, dtype=float), name, "ik")
+
+
+@dataclass
+class JointMove:
+    """A move in joint space: start and end axis values and the target's tool/base/load."""
+
+    start: JointPoint
+    end: JointPoint
+    context: PointContext
+
+
+def previous_motion(program: Program, motion: Motion) -> Motion | None:
+    """The motion before ``motion`` in the same routine (None for the routine's first)."""
+    routine = [m for r in program.routines for m in r.motions if m.routine == motion.routine]
+    index = next((i for i, m in enumerate(routine) if m is motion), 0)
+    return routine[index - 1] if index > 0 else None
+
+
+def resolve_start(desc: RobotDescription, program: Program, motion: Motion,
+                  config: ControllerConfig | None) -> JointPoint:
+    """Where ``motion`` starts: the target of the motion before it, in joint space."""
+    if not motion.start.known:
+        raise KrlDataError(f"start not known ({motion.start.reason})", *_where(program, None, motion))
+    before = previous_motion(program, motion)
+    ctx = motion_context(program, before if before is not None else motion, config)
+    return resolve_point(desc, program, motion.start.point, motion.start.literal, ctx, motion=motion)
+
+
+def resolve_end(desc: RobotDescription, program: Program, motion: Motion,
+                config: ControllerConfig | None, near=None) -> tuple[JointPoint, PointContext]:
+    """Where ``motion`` ends in joint space, with the tool/base/load it moves with."""
+    ctx = motion_context(program, motion, config)
+    return resolve_point(desc, program, motion.target, motion.target_literal, ctx, near=near,
+                         motion=motion), ctx
+
+
+def resolve_move(desc: RobotDescription, program: Program, motion: Motion,
+                 config: ControllerConfig | None, first: Motion | None = None) -> JointMove:
+    """Start and end of ``motion`` in joint space; raises :class:`KrlDataError` saying why not.
+
+    When krlopt already put its via point before the motion, give that via motion as
+    ``first``: the original move starts where the motion before the via point ends.
+    """
+    start = resolve_start(desc, program, first or motion, config)
+    end, ctx = resolve_end(desc, program, motion, config, near=start.axes)
+    return JointMove(start, end, ctx)

@@ -18,8 +18,8 @@ from threadpoolctl import threadpool_limits
 
 from .emit import existing_via, plan_via_points, via_values
 from .emit.plan import round_via
-from .errors import KrlDataError, KrlError, LocatedError
-from .jointspace import motion_context, resolve_point
+from .errors import KrlError, LocatedError
+from .jointspace import resolve_move
 from .krl.config import load_config
 from .krl.parse import parse_program
 from .motion.duration import estimate_duration
@@ -127,19 +127,8 @@ def _why_not_optimisable(motion) -> str | None:
 def _optimise_move(program, job, motion, config, settings: Settings, record: MoveResult, existing):
     """Fill ``record`` for one motion; returns the via axis values to write (or None)."""
     desc = load_robot(settings.robot)
-    ctx_end = motion_context(program, motion, config)
-    # the move starts where the motion before it ends; when krlopt already put its via point
-    # there, the move (original path) starts where the motion before the via point ends
-    first = existing if existing is not None else motion
-    if not first.start.known:
-        raise KrlDataError(f"start not known ({first.start.reason})", *_where_motion(program, first))
-    start_ctx = ctx_end
-    prev = _previous_motion(program, first)
-    if prev is not None:
-        start_ctx = motion_context(program, prev, config)
-    start = resolve_point(desc, program, first.start.point, first.start.literal, start_ctx, motion=first)
-    end = resolve_point(desc, program, motion.target, motion.target_literal, ctx_end,
-                        near=start.axes, motion=motion)
+    move = resolve_move(desc, program, motion, config, first=existing)
+    start, end, ctx_end = move.start, move.end, move.context
     record.start, record.end = _axes_dict(start.axes), _axes_dict(end.axes)
     vel = motion.vel_percent if motion.vel_percent else 100.0
     flag_opts = motion.flag.options if motion.flag is not None else {}
@@ -204,11 +193,6 @@ def _optimise_move(program, job, motion, config, settings: Settings, record: Mov
         return None
     record.status = "optimized"
     return via
-
-
-def _where_motion(program, motion):
-    path = program.src.path if program.src is not None else None
-    return path, motion.statement.line, motion.statement.column
 
 
 def _round(value, digits):
@@ -289,12 +273,6 @@ def written_via(dyn, start, end, via, duration, step, vel, tool, max_dev, tries:
         if problem is None:
             return candidate, None, sim
     return candidate, problem, sim
-
-
-def _previous_motion(program, motion):
-    routine_motions = [m for r in program.routines for m in r.motions if m.routine == motion.routine]
-    idx = next((i for i, m in enumerate(routine_motions) if m is motion), 0)
-    return routine_motions[idx - 1] if idx > 0 else None
 
 
 def process_program(job: ProgramJob, settings: Settings) -> ProgramOutcome:

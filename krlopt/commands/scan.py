@@ -8,9 +8,12 @@ import io
 import click
 
 from ..errors import KrlError, LocatedError
-from ..krl.discover import discover_all
+from ..jointspace import resolve_end, resolve_start
+from ..krl.config import load_config
+from ..krl.discover import discover_all, find_config
 from ..krl.model import Aggregate, Motion, Program
 from ..krl.parse import parse_dat, parse_src
+from ..robot.description import load_robot
 from ._common import json_dumps
 
 _AXIS_TYPES = {"E6AXIS", "AXIS"}
@@ -55,9 +58,33 @@ def _error_entry(exc: KrlError, path) -> dict:
     return {"file": str(path), "line": None, "column": None, "message": str(exc)}
 
 
-def scan_paths(paths, all_ptp: bool = False) -> dict:
-    """The scan document ``{"programs": [...], "errors": [...]}`` for files/folders ``paths``."""
+def _joint_space(desc, program, motion, config, start_known, end_known, reasons):
+    """Start/end known in joint space (IK with S/T, tool, base); reasons appended when not."""
+    if start_known:
+        try:
+            resolve_start(desc, program, motion, config)
+        except KrlError as exc:
+            start_known = False
+            reasons.append(f"start: {getattr(exc, 'message', str(exc))}")
+    if end_known:
+        try:
+            resolve_end(desc, program, motion, config)
+        except KrlError as exc:
+            end_known = False
+            reasons.append(f"end: {getattr(exc, 'message', str(exc))}")
+    return start_known, end_known
+
+
+def scan_paths(paths, all_ptp: bool = False, robot: str | None = None, config_path=None) -> dict:
+    """The scan document ``{"programs": [...], "errors": [...]}`` for files/folders ``paths``.
+
+    Start and end count as known when they can be put into joint space: axis points as they
+    are, Cartesian points through inverse kinematics with their Status/Turn and the tool and
+    base from ``$config.dat`` (``config_path``, else found in the backup tree).
+    """
+    desc = load_robot(robot)
     found = discover_all(paths)
+    configs: dict = {}
     programs, errors = [], []
     for missing in found.missing:
         errors.append({"file": str(missing), "line": None, "column": None,
@@ -81,22 +108,37 @@ def scan_paths(paths, all_ptp: bool = False) -> dict:
                 program.dat = dat
         if program is None:
             continue
+        config = _config(files, paths, config_path, configs, errors)
         motions = []
         for m in program.motions:
             flagged = m.flag is not None and m.flag.options.get("skip", "false") != "true"
             if all_ptp and m.is_ptp:
                 flagged = True
             end_known, end, end_reason = end_of(program, m)
-            reason = m.start.reason if not m.start.known else (end_reason or "")
-            if m.start.known and end_known:
-                reason = ""
+            reasons = [r for r in (None if m.start.known else m.start.reason, end_reason) if r]
+            start_known, end_known = _joint_space(desc, program, m, config, m.start.known, end_known,
+                                                  reasons)
             motions.append({"line": m.line, "kind": m.kind, "target": m.target if m.target else _literal(m),
-                            "flagged": flagged, "start_known": m.start.known, "end_known": end_known,
-                            "end": end, "reason": reason})
+                            "flagged": flagged, "start_known": start_known, "end_known": end_known,
+                            "end": end if end_known else None, "reason": "; ".join(reasons)})
         programs.append({"name": program.name, "src": str(files.src) if files.src else None,
                          "dat": str(files.dat) if files.dat else None, "motions": motions,
                          "data_only": files.src is None})
     return {"programs": programs, "errors": errors}
+
+
+def _config(files, paths, override, cache: dict, errors: list):
+    """The program's ControllerConfig (None when there is none or it does not read)."""
+    path = override or (find_config(files.src or files.dat, paths) if (files.src or files.dat) else None)
+    if path is None:
+        return None
+    if path not in cache:
+        try:
+            cache[path] = load_config(path)
+        except KrlError as exc:
+            cache[path] = None
+            errors.append(_error_entry(exc, path))
+    return cache[path]
 
 
 def symlink_warnings(paths) -> list[str]:
@@ -141,12 +183,15 @@ def _csv(doc: dict) -> str:
 @click.option("--all-ptp", is_flag=True, help="Select every PTP/SPTP move, not only flagged ones.")
 @click.option("--format", "fmt", type=click.Choice(["table", "json", "csv"]), default="table",
               show_default=True, help="Output format on stdout.")
-def command(paths, all_ptp, fmt) -> None:
+@click.option("--robot", default=None, metavar="NAME|FILE", help="Robot for inverse kinematics.")
+@click.option("--config", "config_path", default=None, type=click.Path(exists=True, dir_okay=False),
+              help="$config.dat with TOOL_DATA/BASE_DATA [default: found in the backup tree].")
+def command(paths, all_ptp, fmt, robot, config_path) -> None:
     """List the programs under PATH... (files or folders), their motions, which are flagged
     (';@krlopt' above a motion, or all PTP with --all-ptp) and whether each move's start and
     end are known in joint space, with the reason when not. Exit 1 when some files failed.
     """
-    doc = scan_paths(paths, all_ptp)
+    doc = scan_paths(paths, all_ptp, robot=robot, config_path=config_path)
     if fmt == "json":
         click.echo(json_dumps(doc))
     elif fmt == "csv":

@@ -112,3 +112,21 @@ def discover_all(paths) -> Discovery:
 def discover(paths) -> list[ProgramFiles]:
     """The programs below ``paths`` in a deterministic sorted order (see :func:`discover_all`)."""
     return discover_all(paths).programs
+
+
+CONFIG_NAME = "$config.dat"
+
+
+def find_config(src: Path, roots) -> Path | None:
+    """The ``$config.dat`` of a program: the nearest one up the backup tree from its folder
+    (also in a ``System`` folder beside, as in KRC/R1/Program and KRC/R1/System), not above
+    the input ``roots``."""
+    here = Path(src).resolve().parent
+    stops = {Path(r).resolve() if Path(r).is_dir() else Path(r).resolve().parent for r in roots}
+    while True:
+        for folder in (here, here / "System", here / "SYSTEM"):
+            if (folder / CONFIG_NAME).is_file():
+                return folder / CONFIG_NAME
+        if here in stops or here.parent == here:
+            return None
+        here = here.parent
