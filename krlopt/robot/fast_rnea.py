@@ -223,6 +223,14 @@ def _kernel(rot, pos, mass, com, inertia, comp_axis, comp_mass, comp_com, g,
                 dtau[d, k, comp_axis] -= dNS[comp_axis, 2]
 
 
+def _plain(x, shape) -> np.ndarray:
+    """``x`` broadcast to ``shape`` as a writable C-contiguous float64 array (copied only if needed)."""
+    x = np.asarray(x)
+    if x.shape != shape:
+        x = np.broadcast_to(x, shape)
+    return np.require(x, np.float64, ["C", "W"])
+
+
 _NO_DIRS = np.zeros((0, 1, 6))
 _NO_FIRST = np.zeros(0, dtype=np.int64)
 
@@ -258,13 +266,13 @@ class FastRnea:
         return cls(rot, pos, mass, com, inertia, int(comp_axis), cmass, ccom)
 
     def _run(self, th, thd, thdd, dth=_NO_DIRS, dthd=_NO_DIRS, dthdd=_NO_DIRS, first=None, gravity=True):
-        # fresh writable C arrays: one compiled signature (numba types read-only views apart)
-        th, thd, thdd = (np.array(x, dtype=float, order="C") for x in np.broadcast_arrays(th, thd, thdd))
+        # writable C float arrays: one compiled signature (numba types read-only views apart)
+        shape = np.broadcast_shapes(np.shape(th), np.shape(thd), np.shape(thdd))
+        th, thd, thdd = (_plain(x, shape) for x in (th, thd, thdd))
         n = th.shape[0]
         k = np.broadcast_shapes(dth.shape, dthd.shape, dthdd.shape)[0]
         if k:
-            dth, dthd, dthdd = (np.array(np.broadcast_to(x, (k, n, 6)), dtype=float, order="C")
-                                for x in (dth, dthd, dthdd))
+            dth, dthd, dthdd = (_plain(x, (k, n, 6)) for x in (dth, dthd, dthdd))
             if first is None:
                 nonzero = (dth != 0).any(axis=1) | (dthd != 0).any(axis=1) | (dthdd != 0).any(axis=1)
                 first = np.where(nonzero.any(axis=1), nonzero.argmax(axis=1), 6)
