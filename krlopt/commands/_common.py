@@ -74,3 +74,35 @@ format_option = click.option(
     show_default=True,
     help="Output format on stdout.",
 )
+
+
+robot_option = click.option(
+    "--robot", default=None, metavar="NAME|FILE",
+    help="Built-in robot name or a robot description .toml [default: kr210-r2700-2].")
+inertia_option = click.option(
+    "--inertia", default=None, metavar="SET", help="Inertial data set of the robot (cad, urdf).")
+model_option = click.option(
+    "--model", type=click.Choice(["rigid", "thesis2023"]), default="rigid", show_default=True,
+    help="Dynamics model; thesis2023 reproduces the thesis' flawed model, for validation only.")
+compensation_option = click.option(
+    "--no-compensation", is_flag=True, help="Ignore the axis-2 weight compensation.")
+
+
+def energy_option(help_text: str = "Energy model."):
+    """``--energy dc-bus|per-axis|regen`` stored as ``energy_model``."""
+    from ..motion.energy import ENERGY_MODELS
+
+    return click.option("--energy", "energy_model", type=click.Choice(ENERGY_MODELS), default="dc-bus",
+                        show_default=True, help=help_text)
+
+
+def dynamics_options(energy_help: str = "Energy model."):
+    """--robot, --inertia, --model, --energy and --no-compensation, as every simulating command has."""
+
+    def decorate(func):
+        for option in reversed((robot_option, inertia_option, model_option, energy_option(energy_help),
+                                compensation_option)):
+            func = option(func)
+        return func
+
+    return decorate

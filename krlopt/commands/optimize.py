@@ -7,10 +7,9 @@ from pathlib import Path
 import click
 
 from ..batch import run_batch
-from ..motion.energy import ENERGY_MODELS
 from ..pipeline import Settings
 from ..report.moves import batch_document, moves_table
-from ._common import json_dumps
+from ._common import dynamics_options, json_dumps
 
 
 @click.command("optimize")
@@ -20,16 +19,9 @@ from ._common import json_dumps
                    "Required unless --dry-run.")
 @click.option("--all-ptp", is_flag=True, help="Every PTP move with a known start, not only flagged ones "
                                               "(potential analysis).")
-@click.option("--robot", default=None, metavar="NAME|FILE",
-              help="Built-in robot name or a robot description .toml [default: kr210-r2700-2].")
-@click.option("--inertia", default=None, metavar="SET", help="Inertial data set of the robot (cad, urdf).")
-@click.option("--model", type=click.Choice(["rigid", "thesis2023"]), default="rigid", show_default=True,
-              help="Dynamics model; thesis2023 reproduces the thesis' flawed model, for validation only.")
-@click.option("--energy", "energy_model", type=click.Choice(ENERGY_MODELS), default="dc-bus",
-              show_default=True, help="Energy model the optimiser minimises.")
+@dynamics_options("Energy model the optimiser minimises.")
 @click.option("--config", "config_path", type=click.Path(path_type=Path), default=None,
               help="$config.dat with TOOL_DATA/BASE_DATA/LOAD_DATA [default: found in the backup tree].")
-@click.option("--no-compensation", is_flag=True, help="Ignore the axis-2 weight compensation.")
 @click.option("--max-deviation", type=click.FloatRange(min=0, min_open=True), default=None, metavar="MM",
               help="Reject via points whose TCP path deviates more than MM from the original path.")
 @click.option("--update", is_flag=True, help="Re-optimise via points krlopt wrote before, in place.")

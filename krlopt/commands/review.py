@@ -6,9 +6,8 @@ from pathlib import Path
 
 import click
 
-from ..motion.energy import ENERGY_MODELS
 from ..pipeline import Settings
-from ._common import krl_errors_as_usage
+from ._common import dynamics_options, krl_errors_as_usage
 
 
 @click.command("review")
@@ -16,14 +15,7 @@ from ._common import krl_errors_as_usage
 @click.argument("out", type=click.Path(path_type=Path))
 @click.option("-o", "--output", "page", type=click.Path(path_type=Path, dir_okay=False), required=True,
               help="The HTML page to write (replaced atomically).")
-@click.option("--robot", default=None, metavar="NAME|FILE",
-              help="Built-in robot name or a robot description .toml [default: kr210-r2700-2].")
-@click.option("--inertia", default=None, metavar="SET", help="Inertial data set of the robot (cad, urdf).")
-@click.option("--model", type=click.Choice(["rigid", "thesis2023"]), default="rigid", show_default=True,
-              help="Dynamics model, as used for krlopt optimize.")
-@click.option("--energy", "energy_model", type=click.Choice(ENERGY_MODELS), default="dc-bus",
-              show_default=True, help="Energy model, as used for krlopt optimize.")
-@click.option("--no-compensation", is_flag=True, help="Ignore the axis-2 weight compensation.")
+@dynamics_options()
 @krl_errors_as_usage
 def command(orig: Path, out: Path, page: Path, robot, inertia, model, energy_model, no_compensation) -> None:
     """Write a review page of the via points krlopt put into OUT (compared with ORIG).

@@ -7,9 +7,7 @@ import numpy as np
 
 from ..errors import KrlError
 from ..krl.model import Frame, Load
-from ._common import axes_from_option, format_option, json_dumps, parse_aggregate_option
-
-ENERGY_CHOICES = ("dc-bus", "per-axis", "regen")
+from ._common import axes_from_option, dynamics_options, format_option, json_dumps, parse_aggregate_option
 
 
 def _frame(agg, option: str) -> Frame:
@@ -78,12 +76,7 @@ def _table(summary: dict) -> str:
 @click.option("--via", "via_text", default=None, help="Via axes at half the move time (default: midpoint).")
 @click.option("--duration", type=float, default=None, help="Move time [s] (default: estimated).")
 @click.option("--step", type=float, default=0.004, show_default=True, help="Sample step [s].")
-@click.option("--robot", default=None, help="Built-in robot name or a robot .toml file.")
-@click.option("--model", type=click.Choice(["rigid", "thesis2023"]), default="rigid", show_default=True,
-              help="Dynamics model (thesis2023: the thesis' own model, for validation only).")
-@click.option("--energy", "energy_model", type=click.Choice(ENERGY_CHOICES), default="dc-bus",
-              show_default=True, help="Energy model.")
-@click.option("--no-compensation", is_flag=True, help="Ignore the axis-2 weight compensation.")
+@dynamics_options()
 @click.option("--payload", default=None, help="Load {M ..,CM {X ..,...,C ..},J {X ..,Y ..,Z ..}}.")
 @click.option("--tool", "tool_text", default=None, help="Tool frame {X ..,...,C ..} for the TCP deviation.")
 @click.option("--vel", "vel_percent", type=click.FloatRange(0, 100, min_open=True), default=100.0,
@@ -94,8 +87,9 @@ def _table(summary: dict) -> str:
 @format_option
 @click.option("--plot", "plot_path", type=click.Path(dir_okay=False), default=None,
               help="Write a PNG: axis angles, speeds against limits, power.")
-def command(start_text, end_text, via_text, duration, step, robot, model, energy_model, no_compensation,
-            payload, tool_text, vel_percent, do_optimize, max_deviation_mm, fmt, plot_path) -> None:
+def command(start_text, end_text, via_text, duration, step, robot, inertia, model, energy_model,
+            no_compensation, payload, tool_text, vel_percent, do_optimize, max_deviation_mm, fmt,
+            plot_path) -> None:
     """Simulate one PTP move through a via point at half its time and print its energy.
 
     Axis values are KRL aggregates in controller degrees, e.g.
@@ -113,7 +107,8 @@ def command(start_text, end_text, via_text, duration, step, robot, model, energy
     if not step > 0:
         raise click.BadParameter("must be positive", param_hint="--step")
     try:
-        dyn = build_dynamics(robot, payload=load, compensation=not no_compensation, model=model)
+        dyn = build_dynamics(robot, inertia=inertia, payload=load, compensation=not no_compensation,
+                             model=model)
         for what, axes in (("--start", start), ("--end", end), ("--via", via)):
             if axes is not None:
                 dyn.desc.check_axes(axes, what)
