@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import os
 import sys
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
 
 from .errors import KrlError
@@ -32,12 +32,17 @@ def _progress(total: int, enabled: bool):
 
 
 def _warm_up() -> None:
-    """Build the grammars and the default robot model once per worker process."""
+    """Per worker process: build the grammars, load the compiled dynamics kernel and the default
+    robot model once, so the first program of each worker does not pay for them."""
     try:
         from .krl.grammar import parser
+        from .robot.dynamics import build_dynamics
+        from .robot.fast_rnea import warm_up
 
         parser("krl_src.lark")
         parser("krl_dat.lark")
+        warm_up()
+        build_dynamics()
     except Exception:  # pragma: no cover - warming up is an optimisation only
         pass
 
@@ -94,5 +99,3 @@ def _run_dask(jobs, settings, address: str, progress: bool) -> list[ProgramOutco
     finally:
         client.close()
 
-
-Runner = Callable[[Sequence[ProgramJob], Settings], list[ProgramOutcome]]
