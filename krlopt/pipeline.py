@@ -24,11 +24,11 @@ from .krl.config import load_config
 from .krl.parse import parse_program
 from .motion.duration import estimate_duration
 from .motion.simulate import simulate
-from .motion.trajectory import midpoint
 from .optimize.solve import optimize_via
 from .results import FileResult, MoveResult
 from .robot.description import load_robot
 from .robot.dynamics import build_dynamics
+from .safety import unsafe_result, written_via
 
 SAVING_THRESHOLD_J = 0.5  # below this a via point is not worth writing
 AXES = tuple(f"a{i}" for i in range(1, 7))
@@ -118,9 +118,8 @@ def _move_record(program, job: ProgramJob, motion, settings: Settings) -> MoveRe
 def _why_not_optimisable(motion) -> str | None:
     if motion.kind != "PTP":
         return f"{motion.kind} move: only PTP moves get a via point"
-    if motion.start is None or not motion.start.known:
-        reason = motion.start.reason if motion.start is not None else "unknown"
-        return f"start not known ({reason})"
+    if not motion.start.known:
+        return f"start not known ({motion.start.reason}): name it with ;@krlopt start=POINT"
     return None
 
 
@@ -176,7 +175,7 @@ def _optimise_move(program, job, motion, config, settings: Settings, record: Mov
     if status in ("failed", "infeasible-start"):
         record.status, record.reason, record.via = "skipped", result.message, None
         return None
-    problem = _unsafe(desc, result, via, max_dev)
+    problem = unsafe_result(desc, result, via, max_dev)
     if not problem:
         via, problem, checked = written_via(dyn, start.axes, end.axes, via, duration, settings.step_s,
                                             vel, ctx_end.tool, max_dev)
@@ -204,75 +203,6 @@ def _fill_energies(record: MoveResult, before: float, after: float) -> None:
     record.energy_optimized_j = round(float(after), 3)
     record.saving_j = round(float(before) - float(after), 3)
     record.saving_pct = round(100.0 * record.saving_j / before, 3) if before > 0 else 0.0
-
-
-def _unsafe(desc, result, via, max_dev) -> str | None:
-    """Why a via point must not be written (None when it is safe)."""
-    if not np.all(np.isfinite(via)):
-        return "optimiser returned a non-finite via point"
-    try:
-        desc.check_axes(via, "via point")
-    except KrlError as exc:
-        return str(exc)
-    for name in ("speed_margin_deg_s", "torque_margin_nm", "acc_margin_deg_s2"):
-        margin = getattr(result, name, None)
-        if margin is not None and margin < -1e-6:
-            return f"via point violates a limit ({name} = {margin:.3f})"
-    dev = getattr(result, "max_tcp_deviation_mm", None)
-    if max_dev is not None and dev is not None and dev > max_dev + 1e-6:
-        return f"TCP deviation {dev:.1f} mm beyond --max-deviation {max_dev:g} mm"
-    return None
-
-
-def limit_breach(desc, sim, reference=None, max_dev: float | None = None) -> str | None:
-    """Why the simulated move ``sim`` must not run (None when it is safe), checked at every
-    sample: finite numbers, axis ranges, speed <= limit x VEL %, |torque| <= limit, |acc| <=
-    limit (when the robot has them), TCP distance to ``reference`` (the original path) <= max_dev."""
-    arrays = (sim.q, sim.qd, sim.qdd, sim.tau, sim.power)
-    if not all(np.all(np.isfinite(a)) for a in arrays):
-        return "the path through the via point has non-finite values"
-    checks = [("axis range", np.maximum(desc.axis_min_deg - sim.q, sim.q - desc.axis_max_deg), "deg"),
-              ("speed limit", np.abs(sim.qd) - sim.speed_limit_deg_s, "deg/s"),
-              ("torque limit", np.abs(sim.tau) - np.asarray(desc.torque_nm, dtype=float), "Nm")]
-    if desc.acceleration_deg_s2 is not None:
-        checks.append(("acceleration limit", np.abs(sim.qdd) - desc.acceleration_deg_s2, "deg/s^2"))
-    for what, excess, unit in checks:
-        if excess.max() > 0.0:
-            k, i = np.unravel_index(int(np.argmax(excess)), excess.shape)
-            return (f"the path through the via point breaks the {what} of A{i + 1} by "
-                    f"{excess[k, i]:.3g} {unit} at t = {sim.t[k]:.3f} s")
-    if max_dev is not None and reference is not None:
-        desc_dev = float(np.linalg.norm(sim.tcp_mm(desc) - reference.tcp_mm(desc), axis=1).max())
-        if not desc_dev <= max_dev:
-            return f"TCP deviation {desc_dev:.1f} mm beyond --max-deviation {max_dev:g} mm"
-    return None
-
-
-def written_via(dyn, start, end, via, duration, step, vel, tool, max_dev, tries: int = 11):
-    """The via as it will be written (float32-rounded), re-simulated on its own and checked by
-    :func:`limit_breach`. The via is first pulled 1e-6 of its offset towards the midpoint (the
-    original path), so an optimum on an active limit is not pushed over it by the rounding;
-    while it still breaks a limit the pull doubles, up to 0.1 % (a real breach stays a breach).
-    Returns (via (6,), problem or None, simulation)."""
-    desc = dyn.desc
-    start, end = np.asarray(start, dtype=float), np.asarray(end, dtype=float)
-    mid = midpoint(start, end)
-    reference = simulate(dyn, start, end, None, duration, step, vel_percent=vel, tool=tool) \
-        if max_dev is not None else None
-    problem, sim, candidate = "not checked", None, np.asarray(via, dtype=float)
-    for k in range(tries):
-        shrink = 1e-6 * 2.0 ** k  # a fixed first step: far above float32 rounding, so the
-        # outcome does not hinge on the last bits of the optimum (same bytes on every worker)
-        candidate = np.asarray(round_via(mid + (np.asarray(via, dtype=float) - mid) * (1 - shrink))[0])
-        try:
-            desc.check_axes(candidate, "via point")
-        except KrlError as exc:
-            return candidate, str(exc), None
-        sim = simulate(dyn, start, end, candidate, duration, step, vel_percent=vel, tool=tool)
-        problem = limit_breach(desc, sim, reference, max_dev)
-        if problem is None:
-            return candidate, None, sim
-    return candidate, problem, sim
 
 
 def process_program(job: ProgramJob, settings: Settings) -> ProgramOutcome:
@@ -313,10 +243,10 @@ def _process_program(job: ProgramJob, settings: Settings) -> ProgramOutcome:
         outcome.moves.append(record)
         reason = _why_not_optimisable(motion)
         if reason:
-            record.status = "failed" if motion.flag is not None and motion.kind != "PTP" else "skipped"
+            # a flagged move is a request: not being able to do it is a failure to fix;
+            # an unflagged one (--all-ptp) is only passed over
+            record.status = "failed" if motion.flag is not None else "skipped"
             record.reason = reason
-            if motion.flag is not None and motion.kind == "PTP":
-                record.status = "skipped"
             continue
         try:
             existing = existing_via(program, motion)

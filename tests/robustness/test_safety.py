@@ -11,6 +11,7 @@ import pytest
 from click.testing import CliRunner
 
 import krlopt.pipeline as pipeline
+import krlopt.safety as safety
 from krlopt.cli import cli
 from krlopt.krl import parse_program
 from krlopt.motion.simulate import simulate
@@ -102,10 +103,10 @@ def test_path_leaves_range_precondition(dyn):
 def test_limit_breach_names_torque_axis(dyn):
     desc = dyn.desc
     sim = simulate(dyn, A_START, A_END, None, 1.2)
-    assert pipeline.limit_breach(desc, sim) is None
+    assert safety.limit_breach(desc, sim) is None
     low = np.asarray(desc.torque_nm, dtype=float).copy()
     low[1] = 0.9 * np.abs(sim.tau[:, 1]).max()
-    problem = pipeline.limit_breach(dataclasses.replace(desc, torque_nm=low), sim)
+    problem = safety.limit_breach(dataclasses.replace(desc, torque_nm=low), sim)
     assert problem is not None and "torque limit of A2" in problem
 
 
@@ -115,8 +116,8 @@ def test_limit_breach_deviation(dyn):
     via = midpoint(A_START, A_END) + np.array([5.0, 0, 0, 0, 0, 0])
     sim = simulate(dyn, A_START, A_END, via, 1.2)
     dev = np.linalg.norm(tcp_positions(desc, sim.q) - tcp_positions(desc, ref.q), axis=1).max()
-    assert pipeline.limit_breach(desc, sim, ref, max_dev=dev * 1.01) is None
-    assert "beyond --max-deviation" in pipeline.limit_breach(desc, sim, ref, max_dev=dev * 0.99)
+    assert safety.limit_breach(desc, sim, ref, max_dev=dev * 1.01) is None
+    assert "beyond --max-deviation" in safety.limit_breach(desc, sim, ref, max_dev=dev * 0.99)
 
 
 @pytest.mark.parametrize("max_dev", [20.0])

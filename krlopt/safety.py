@@ -1,0 +1,81 @@
+"""Safety of what krlopt writes: a via point is written only when the move through it stays
+inside every limit at every sample, re-simulated on its own exactly as it will be written.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .emit.plan import round_via
+from .errors import KrlError
+from .motion.simulate import simulate
+from .motion.trajectory import midpoint
+
+
+def unsafe_result(desc, result, via, max_dev) -> str | None:
+    """Why the optimiser's via point must not be written, from its own record (None: go on)."""
+    if not np.all(np.isfinite(via)):
+        return "optimiser returned a non-finite via point"
+    try:
+        desc.check_axes(via, "via point")
+    except KrlError as exc:
+        return str(exc)
+    for name in ("speed_margin_deg_s", "torque_margin_nm", "acc_margin_deg_s2"):
+        margin = getattr(result, name, None)
+        if margin is not None and margin < -1e-6:
+            return f"via point violates a limit ({name} = {margin:.3f})"
+    dev = getattr(result, "max_tcp_deviation_mm", None)
+    if max_dev is not None and dev is not None and dev > max_dev + 1e-6:
+        return f"TCP deviation {dev:.1f} mm beyond --max-deviation {max_dev:g} mm"
+    return None
+
+
+def limit_breach(desc, sim, reference=None, max_dev: float | None = None) -> str | None:
+    """Why the simulated move ``sim`` must not run (None when it is safe), checked at every
+    sample: finite numbers, axis ranges, speed <= limit x VEL %, |torque| <= limit, |acc| <=
+    limit (when the robot has them), TCP distance to ``reference`` (the original path) <= max_dev."""
+    arrays = (sim.q, sim.qd, sim.qdd, sim.tau, sim.power)
+    if not all(np.all(np.isfinite(a)) for a in arrays):
+        return "the path through the via point has non-finite values"
+    checks = [("axis range", np.maximum(desc.axis_min_deg - sim.q, sim.q - desc.axis_max_deg), "deg"),
+              ("speed limit", np.abs(sim.qd) - sim.speed_limit_deg_s, "deg/s"),
+              ("torque limit", np.abs(sim.tau) - np.asarray(desc.torque_nm, dtype=float), "Nm")]
+    if desc.acceleration_deg_s2 is not None:
+        checks.append(("acceleration limit", np.abs(sim.qdd) - desc.acceleration_deg_s2, "deg/s^2"))
+    for what, excess, unit in checks:
+        if excess.max() > 0.0:
+            k, i = np.unravel_index(int(np.argmax(excess)), excess.shape)
+            return (f"the path through the via point breaks the {what} of A{i + 1} by "
+                    f"{excess[k, i]:.3g} {unit} at t = {sim.t[k]:.3f} s")
+    if max_dev is not None and reference is not None:
+        desc_dev = float(np.linalg.norm(sim.tcp_mm(desc) - reference.tcp_mm(desc), axis=1).max())
+        if not desc_dev <= max_dev:
+            return f"TCP deviation {desc_dev:.1f} mm beyond --max-deviation {max_dev:g} mm"
+    return None
+
+
+def written_via(dyn, start, end, via, duration, step, vel, tool, max_dev, tries: int = 11):
+    """The via as it will be written (float32-rounded), re-simulated on its own and checked by
+    :func:`limit_breach`. The via is first pulled 1e-6 of its offset towards the midpoint (the
+    original path), so an optimum on an active limit is not pushed over it by the rounding;
+    while it still breaks a limit the pull doubles, up to 0.1 % (a real breach stays a breach).
+    Returns (via (6,), problem or None, simulation)."""
+    desc = dyn.desc
+    start, end = np.asarray(start, dtype=float), np.asarray(end, dtype=float)
+    mid = midpoint(start, end)
+    reference = simulate(dyn, start, end, None, duration, step, vel_percent=vel, tool=tool) \
+        if max_dev is not None else None
+    problem, sim, candidate = "not checked", None, np.asarray(via, dtype=float)
+    for k in range(tries):
+        shrink = 1e-6 * 2.0 ** k  # a fixed first step: far above float32 rounding, so the
+        # outcome does not hinge on the last bits of the optimum (same bytes on every worker)
+        candidate = np.asarray(round_via(mid + (np.asarray(via, dtype=float) - mid) * (1 - shrink))[0])
+        try:
+            desc.check_axes(candidate, "via point")
+        except KrlError as exc:
+            return candidate, str(exc), None
+        sim = simulate(dyn, start, end, candidate, duration, step, vel_percent=vel, tool=tool)
+        problem = limit_breach(desc, sim, reference, max_dev)
+        if problem is None:
+            return candidate, None, sim
+    return candidate, problem, sim
