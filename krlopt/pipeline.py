@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from .emit import existing_via, plan_via_points, via_values
+from .emit import existing_via, is_via, plan_via_points, via_values
 from .emit.plan import round_via
 from .errors import KrlError, LocatedError
 from .jointspace import resolve_move
@@ -47,6 +47,7 @@ class Settings:
     update: bool = False
     compensation: bool = True
     max_deviation_mm: float | None = None
+    written_only: bool = False  # flagged moves and those krlopt gave a via point (--all-ptp ones too)
     step_s: float = 0.004
     min_saving_j: float = SAVING_THRESHOLD_J
 
@@ -92,10 +93,18 @@ def _load_config(path: Path | None):
     return load_config(path)
 
 
-def selected_motions(program, all_ptp: bool):
-    """The motions to work on: flagged ones, or with ``all_ptp`` every PTP as well."""
+def selected_motions(program, all_ptp: bool, written_only: bool = False):
+    """The motions to work on: flagged ones, or with ``all_ptp`` every PTP as well, or with
+    ``written_only`` the flagged ones and those krlopt already gave a via point; never krlopt's via points
+    themselves (they are part of the move after them)."""
     chosen = []
     for motion in program.motions:
+        if is_via(motion):
+            continue
+        if written_only:
+            if existing_via(program, motion) is not None or motion.flag is not None:
+                chosen.append(motion)
+            continue
         flag = motion.flag
         if flag is not None and str(flag.options.get("skip", "false")).lower() in ("", "true", "1", "yes"):
             continue
@@ -238,7 +247,7 @@ def _process_program(job: ProgramJob, settings: Settings) -> ProgramOutcome:
     else:
         config_error = None
     to_write = []
-    for motion in selected_motions(program, settings.all_ptp):
+    for motion in selected_motions(program, settings.all_ptp, settings.written_only):
         record = _move_record(program, job, motion, settings)
         outcome.moves.append(record)
         reason = _why_not_optimisable(motion)

@@ -5,6 +5,7 @@ from .plan import (
     PlannedVia,
     ProgramEdit,
     existing_via,
+    is_via,
     plan_via_point,
     plan_via_points,
     update_via_point,
@@ -16,6 +17,6 @@ from .write import copy_file_atomic, write_atomic
 
 __all__ = [
     "EmitError", "Insertion", "Patch", "PlannedVia", "ProgramEdit", "apply", "copy_file_atomic",
-    "existing_via",
+    "existing_via", "is_via",
     "plan_via_point", "plan_via_points", "update_via_point", "verify", "via_values", "write_atomic",
 ]

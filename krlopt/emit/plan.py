@@ -293,7 +293,8 @@ def _dat_indent(program: Program) -> str:
     return prefix if not prefix.strip() else ""
 
 
-def _is_via(motion: Motion | None) -> bool:
+def is_via(motion: Motion | None) -> bool:
+    """Whether ``motion`` is a via point krlopt wrote (its target is XViaJustOptUp...)."""
     return (motion is not None and motion.kind in ("PTP", "SPTP") and motion.target is not None
             and motion.target.upper().startswith("X" + names.VIA_BASE.upper()))
 
@@ -304,7 +305,7 @@ def existing_via(program: Program, motion: Motion) -> Motion | None:
     for routine in program.routines:
         for i, m in enumerate(routine.motions):
             if m is motion or (m.statement == motion.statement and m.kind == motion.kind):
-                return routine.motions[i - 1] if i > 0 and _is_via(routine.motions[i - 1]) else None
+                return routine.motions[i - 1] if i > 0 and is_via(routine.motions[i - 1]) else None
     return None
 
 

@@ -361,7 +361,7 @@ def collect_review(orig: Path | str, out: Path | str, settings) -> ReviewData:
     warnings: list[str] = []
     jobs = [j for j in program_jobs(collect_inputs([out], warnings), [out], None)
             if {j.src_rel, j.dat_rel} & changed]
-    dry = replace(settings, dry_run=True, update=False)
+    dry = replace(settings, dry_run=True, update=False, written_only=True)
     data = ReviewData(moves=[], diffs=diffs, meta={"original": str(orig), "output": str(out),
                                                    "energy model": settings.energy_model,
                                                    "dynamics model": settings.model,

@@ -153,3 +153,14 @@ def test_output_inside_input_is_refused(tmp_path):
 
 def test_example_paths_are_real():
     assert Path(THESIS / "KlebenSeitenwand.src").is_file()
+
+
+def test_all_ptp_second_run_changes_no_byte(tmp_path):
+    """Potential runs too: krlopt's own via points are not moves of their own."""
+    first, second = tmp_path / "first", tmp_path / "second"
+    result = _optimize([SAMPLES / "palettieren", "-o", first, "--all-ptp", "--jobs", "1"])
+    assert result.exit_code in (0, 1), result.output
+    result = _optimize([first, "-o", second, "--all-ptp", "--jobs", "1", "--format", "json"])
+    assert result.exit_code in (0, 1), result.output
+    assert tree_hash(first) == tree_hash(second)
+    assert not [m for m in json.loads(result.stdout)["moves"] if m["status"] == "optimized"]

@@ -3,6 +3,7 @@ balanced HTML, diff hunks per via point, the CLI, and (when Chromium is there) a
 
 from __future__ import annotations
 
+import json
 import re
 import shutil
 import subprocess
@@ -390,3 +391,22 @@ def test_cli_end_to_end_on_the_thesis_move(tmp_path):
     unrecognised = html[html.index('id="unrecognised"'):html.index('id="failed"')]
     assert "None." in unrecognised
     assert check(html).errors == []
+
+
+def test_review_recognises_vias_of_an_all_ptp_run(tmp_path):
+    """Moves optimised with --all-ptp carry no flag; the review still finds their via points."""
+    from tests.conftest import SAMPLES
+
+    out, page = tmp_path / "out", tmp_path / "review.html"
+    runner = CliRunner()
+    done = runner.invoke(cli, ["optimize", str(SAMPLES / "palettieren"), "-o", str(out), "--all-ptp",
+                               "--format", "json", "--no-progress"])
+    assert done.exit_code in (0, 1), done.output
+    optimized = [m for m in json.loads(done.stdout)["moves"] if m["status"] == "optimized"]
+    result = runner.invoke(cli, ["review", str(SAMPLES / "palettieren"), str(out), "-o", str(page)])
+    assert result.exit_code == 0, result.output
+    html = page.read_text(encoding="utf-8")
+    for move in optimized:
+        assert move["via_name"] in html
+    unrecognised = html[html.index('id="unrecognised"'):html.index('id="failed"')]
+    assert "None." in unrecognised
