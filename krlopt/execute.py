@@ -24,11 +24,13 @@ def default_jobs() -> int:
 
 
 def _progress(total: int, enabled: bool):
-    """A tqdm bar on stderr that appears only for batches longer than a few seconds."""
+    """A tqdm bar on stderr for batches longer than a few seconds, on a terminal only (a log
+    file or a pipe gets no carriage-return noise)."""
     from tqdm import tqdm
 
-    return tqdm(total=total, unit="program", file=sys.stderr, delay=3.0, disable=not enabled,
-                leave=False, dynamic_ncols=True)
+    interactive = hasattr(sys.stderr, "isatty") and sys.stderr.isatty()
+    return tqdm(total=total, unit="program", file=sys.stderr, delay=3.0,
+                disable=not (enabled and interactive), leave=False, dynamic_ncols=True)
 
 
 def _warm_up() -> None:
