@@ -84,3 +84,18 @@ def test_errors_exit_2_without_traceback(args):
     res = run(*args)
     assert res.exit_code == 2, res.output
     assert "Error" in res.output and "Traceback" not in res.output
+
+
+def test_thesis_reproduction_from_the_command_line():
+    """The thesis' optimisation (its model, per-axis, no limits) and its eq. 5.13 adjustment."""
+    args = ["--duration", "1.2", "--model", "thesis2023", "--energy", "per-axis", "--optimize",
+            "--no-limits", "--format", "json"]
+    free = json.loads(run(*args).stdout)["optimization"]
+    assert free["energy_optimized_j"] <= 1807.5  # domain.md section 6: 1807.4 J
+    adjusted = json.loads(run(*args, "--adjust", "thesis").stdout)["optimization"]
+    mid = [(-53.8 - 7.61) / 2, (-70.34 - 119.27) / 2, (98.82 + 88.49) / 2,
+           (-69.87 + 10.27) / 2, (-58.7 + 32.41) / 2, (55.7 - 10.19) / 2]
+    for i in (4, 5, 6):
+        expected = (free["via"][f"a{i}"] + mid[i - 1]) / 2
+        assert abs(adjusted["via"][f"a{i}"] - expected) < 0.05
+    assert abs(adjusted["energy_optimized_j"] - 1858.3) < 3.0  # the thesis' adjusted point

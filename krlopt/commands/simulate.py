@@ -84,12 +84,17 @@ def _table(summary: dict) -> str:
 @click.option("--optimize", "do_optimize", is_flag=True, help="Also optimise the via point.")
 @click.option("--max-deviation", "max_deviation_mm", type=click.FloatRange(0, min_open=True), default=None,
               help="With --optimize: largest TCP distance [mm] to the original path.")
+@click.option("--adjust", type=click.Choice(["thesis"]), default=None,
+              help="With --optimize: set axes 4-6 to the mean of optimum and midpoint (the thesis' "
+                   "eq. 5.13), to reproduce its measured point.")
+@click.option("--no-limits", is_flag=True,
+              help="With --optimize: no speed, acceleration or torque limits (as the thesis optimised).")
 @format_option
 @click.option("--plot", "plot_path", type=click.Path(dir_okay=False), default=None,
               help="Write a PNG: axis angles, speeds against limits, power.")
 def command(start_text, end_text, via_text, duration, step, robot, inertia, model, energy_model,
-            no_compensation, payload, tool_text, vel_percent, do_optimize, max_deviation_mm, fmt,
-            plot_path) -> None:
+            no_compensation, payload, tool_text, vel_percent, do_optimize, max_deviation_mm, adjust,
+            no_limits, fmt, plot_path) -> None:
     """Simulate one PTP move through a via point at half its time and print its energy.
 
     Axis values are KRL aggregates in controller degrees, e.g.
@@ -119,7 +124,9 @@ def command(start_text, end_text, via_text, duration, step, robot, inertia, mode
             from ..optimize.solve import optimize_via
 
             res = optimize_via(dyn, start, end, sim.duration_s, step, energy_model, vel_percent,
-                               max_deviation_mm=max_deviation_mm, tool=tool)
+                               speed_limits=not no_limits, accel_limits=not no_limits,
+                               torque_limits=not no_limits, max_deviation_mm=max_deviation_mm,
+                               tool=tool, adjust=adjust)
             summary["optimization"] = res.to_dict()
             optimized = simulate(dyn, start, end, res.via_deg, sim.duration_s, step, energy_model,
                                  vel_percent, tool)
