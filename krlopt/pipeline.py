@@ -47,6 +47,7 @@ class Settings:
     update: bool = False
     compensation: bool = True
     max_deviation_mm: float | None = None
+    adjust: str | None = None  # "thesis": the thesis' eq. 5.13 on axes 4-6, for reproduction
     written_only: bool = False  # flagged moves and those krlopt gave a via point (--all-ptp ones too)
     step_s: float = 0.004
     min_saving_j: float = SAVING_THRESHOLD_J
@@ -167,7 +168,7 @@ def _optimise_move(program, job, motion, config, settings: Settings, record: Mov
         return None
     result = optimize_via(dyn, start.axes, end.axes, duration=duration, step=settings.step_s,
                           energy_model=settings.energy_model, vel_percent=vel, tool=ctx_end.tool,
-                          max_deviation_mm=max_dev)
+                          max_deviation_mm=max_dev, adjust=settings.adjust)
     record.optimizer = {
         "iterations": int(result.iterations),
         "evaluations": int(result.evaluations),

@@ -24,6 +24,9 @@ from ._common import dynamics_options, json_dumps
               help="$config.dat with TOOL_DATA/BASE_DATA/LOAD_DATA [default: found in the backup tree].")
 @click.option("--max-deviation", type=click.FloatRange(min=0, min_open=True), default=None, metavar="MM",
               help="Reject via points whose TCP path deviates more than MM from the original path.")
+@click.option("--adjust", type=click.Choice(["thesis"]), default=None,
+              help="Set axes 4-6 of each optimum to its mean with the midpoint (the thesis' eq. 5.13), "
+                   "for reproducing the thesis only.")
 @click.option("--update", is_flag=True, help="Re-optimise via points krlopt wrote before, in place.")
 @click.option("--jobs", "n_jobs", type=click.IntRange(min=1), default=None,
               help="Worker processes [default: all cores].")
@@ -35,7 +38,7 @@ from ._common import dynamics_options, json_dumps
 @click.option("--format", "fmt", type=click.Choice(["table", "json"]), default="table", show_default=True)
 @click.option("--progress/--no-progress", default=True, help="Progress bar on stderr for long batches.")
 def command(paths, outdir, all_ptp, robot, inertia, model, energy_model, config_path, no_compensation,
-            max_deviation, update, n_jobs, scheduler, report_path, dry_run, fmt, progress) -> None:
+            max_deviation, adjust, update, n_jobs, scheduler, report_path, dry_run, fmt, progress) -> None:
     """Insert an optimised via point before every flagged PTP move (or every PTP with --all-ptp).
 
     PATH may be program files or whole controller backup trees. The output folder mirrors the
@@ -47,7 +50,8 @@ def command(paths, outdir, all_ptp, robot, inertia, model, energy_model, config_
         raise click.UsageError("give -o OUTDIR (or --dry-run to only compute and report)")
     settings = Settings(robot=robot, inertia=inertia, model=model, energy_model=energy_model,
                         all_ptp=all_ptp, dry_run=dry_run, update=update,
-                        compensation=not no_compensation, max_deviation_mm=max_deviation)
+                        compensation=not no_compensation, max_deviation_mm=max_deviation,
+                        adjust=adjust)
     batch = run_batch(list(paths), outdir, settings, config=config_path, n_jobs=n_jobs,
                       scheduler=scheduler, report_path=report_path, progress=progress)
     if fmt == "json":
