@@ -2,6 +2,20 @@
 
 Everything numeric about a robot lives in its data file; this module only reads and checks
 it into a frozen :class:`RobotDescription`. Angles stay in degrees here, as in the file.
+``robots/README.md`` lists the keys of both kinds of description:
+
+- a DH description (the built-in ``kr210-r2700-2.toml``): ``[kinematics]`` DH table, ``[mapping]``
+  controller A_i -> DH theta_i, ``[limits]``, ``[planning]``, optional ``[gears]`` and
+  ``[compensation]``, and at least one ``[inertia.NAME]`` data set;
+- a URDF side file: ``[urdf] path = "arm.urdf"`` (relative to the TOML), ``joints = [six URDF
+  joint names for A1..A6]``, ``flange = "flange"`` (the URDF frame that is KUKA's flange);
+  ``[mapping]`` sign/offset_deg from the controller's A_i to the URDF joint value
+  (q_i = sign_i * A_i + offset_i, deg); ``[limits]``, ``[planning]``, ``rated_payload_kg``,
+  optional ``[compensation]``. The URDF's inertias are the data set ``urdf`` (the default);
+  ``[inertia.NAME]`` sets given ``base-at-pose`` may be added. An optional ``[kinematics]`` DH
+  table (with its own optional ``sign``/``offset_deg``: A_i -> DH theta_i, default the
+  ``[mapping]``) gives closed-form inverse kinematics and Status; it is checked against the
+  URDF's flange when loaded. Without it Cartesian points cannot be used (axis points can).
 """
 
 from __future__ import annotations
@@ -39,17 +53,25 @@ class InertialSet:
 
 @dataclass(frozen=True)
 class RobotDescription:
+    """One robot: kinematics (DH table and/or URDF), controller mapping, limits, inertial sets.
+
+    The DH fields (``theta_offset_deg``, ``d_m``, ``a_m``, ``alpha_deg``, ``flange_abc_deg``,
+    ``dh_sign``, ``dh_offset_deg``) are None for a URDF robot without a ``[kinematics]`` table;
+    ``urdf_path`` is None for a DH robot. ``sign``/``offset_deg`` map controller axes to the
+    dynamics model's joints (DH theta, or the URDF joint values).
+    """
+
     name: str
     title: str
     path: Path
     rated_payload_kg: float
-    theta_offset_deg: np.ndarray
-    d_m: np.ndarray
-    a_m: np.ndarray
-    alpha_deg: np.ndarray
+    theta_offset_deg: np.ndarray | None
+    d_m: np.ndarray | None
+    a_m: np.ndarray | None
+    alpha_deg: np.ndarray | None
     opw_mm: dict
-    a3_stretched_deg: float
-    flange_abc_deg: np.ndarray  # KUKA flange frame in DH frame 6 (A, B, C)
+    a3_stretched_deg: float | None
+    flange_abc_deg: np.ndarray | None  # KUKA flange frame in DH frame 6 (A, B, C)
     sign: np.ndarray
     offset_deg: np.ndarray
     axis_min_deg: np.ndarray
@@ -64,6 +86,32 @@ class RobotDescription:
     inertia_sets: dict[str, InertialSet] = field(default_factory=dict)
     default_inertia: str = "cad"
     raw: dict = field(default_factory=dict, repr=False, compare=False)
+    urdf_path: Path | None = None  # the URDF of a side file (absolute)
+    urdf_joints: tuple[str, ...] = ()  # URDF joints for A1..A6
+    urdf_flange: str | None = None  # URDF frame that is KUKA's flange
+    dh_sign: np.ndarray | None = None  # controller A_i -> DH theta_i (default: sign)
+    dh_offset_deg: np.ndarray | None = None  # (default: offset_deg)
+
+    @property
+    def has_dh(self) -> bool:
+        """Whether a DH table is given (closed-form IK, Status)."""
+        return self.d_m is not None
+
+    def axes_to_dh_deg(self, axes_deg):
+        """Full DH angles theta_i [deg] (theta offsets included) from controller axes A_i [deg]."""
+        if not self.has_dh:
+            raise RobotError(f"{self.name}: the description has no [kinematics] DH table")
+        sign = self.sign if self.dh_sign is None else self.dh_sign
+        offset = self.offset_deg if self.dh_offset_deg is None else self.dh_offset_deg
+        return np.asarray(axes_deg, dtype=float) * sign + offset + self.theta_offset_deg
+
+    def dh_deg_to_axes(self, theta_deg):
+        """Controller axes [deg] from full DH angles [deg] (inverse of :meth:`axes_to_dh_deg`)."""
+        if not self.has_dh:
+            raise RobotError(f"{self.name}: the description has no [kinematics] DH table")
+        sign = self.sign if self.dh_sign is None else self.dh_sign
+        offset = self.offset_deg if self.dh_offset_deg is None else self.dh_offset_deg
+        return (np.asarray(theta_deg, dtype=float) - self.theta_offset_deg - offset) / sign
 
     def inertia(self, name: str | None = None) -> InertialSet:
         key = name or self.default_inertia
@@ -74,8 +122,9 @@ class RobotDescription:
             raise RobotError(f"{self.name}: no inertial set {key!r} (known: {known})") from None
 
     def controller_to_dh(self, axes_deg):
-        """DH joint variables sign_i * A_i + offset_i (deg) from controller axes A_i (the full DH
-        angle is this plus ``theta_offset_deg``, zero for the built-in robot)."""
+        """Model joint variables sign_i * A_i + offset_i (deg) from controller axes A_i: the DH
+        variables of a DH robot (the full DH angle is this plus ``theta_offset_deg``, zero for the
+        built-in robot), the URDF joint values of a URDF robot."""
         return np.asarray(axes_deg, dtype=float) * self.sign + self.offset_deg
 
     def check_axes(self, axes_deg, what: str = "axis values") -> None:
@@ -135,6 +184,41 @@ def resolve_robot_path(name_or_path: str | Path | None) -> Path:
     raise RobotError(f"unknown robot {str(name_or_path)!r} (built in: {known}; or give a .toml file)")
 
 
+def _dh_fields(kin: dict, mapping: dict, path: Path) -> dict:
+    """The DH fields of a ``[kinematics]`` table (all None when there is none)."""
+    if not kin:
+        return dict(theta_offset_deg=None, d_m=None, a_m=None, alpha_deg=None, opw_mm={},
+                    a3_stretched_deg=None, flange_abc_deg=None, dh_sign=None, dh_offset_deg=None)
+    return dict(
+        theta_offset_deg=_vec(kin, "theta_offset_deg", path) if "theta_offset_deg" in kin else np.zeros(6),
+        d_m=_vec(kin, "d_m", path),
+        a_m=_vec(kin, "a_m", path),
+        alpha_deg=_vec(kin, "alpha_deg", path),
+        opw_mm=dict(kin.get("opw_mm", {})),
+        a3_stretched_deg=float(kin.get("a3_stretched_deg", 0.0)),
+        flange_abc_deg=_vec(kin, "flange_abc_deg", path, 3) if "flange_abc_deg" in kin else np.zeros(3),
+        dh_sign=_vec(kin if "sign" in kin else mapping, "sign", path),
+        dh_offset_deg=_vec(kin if "offset_deg" in kin else mapping, "offset_deg", path),
+    )
+
+
+def _urdf_fields(table: dict, path: Path) -> dict:
+    """``urdf_path``/``urdf_joints``/``urdf_flange`` and the URDF's own inertial set."""
+    from .urdf import load_urdf_arm
+
+    if "path" not in table or "joints" not in table:
+        raise RobotError(f"{path}: [urdf] needs path = \"ARM.urdf\" and joints = [six joint names]")
+    joints = table["joints"]
+    if not isinstance(joints, list) or len(joints) != 6 or not all(isinstance(j, str) for j in joints):
+        raise RobotError(f"{path}: [urdf] joints must be six joint names (A1..A6)")
+    urdf = (path.parent / str(table["path"])).resolve()
+    flange = str(table.get("flange", "flange"))
+    arm = load_urdf_arm(urdf, joints, flange)
+    mass, com, inertia = arm.inertials()
+    urdf_set = InertialSet("urdf", f"{urdf.name} (link inertias of the URDF)", "urdf", mass, com, inertia)
+    return dict(urdf_path=urdf, urdf_joints=tuple(joints), urdf_flange=flange), urdf_set
+
+
 @cache
 def load_robot(name_or_path: str | Path | None = None) -> RobotDescription:
     """Load and check a robot description (cached per name or path)."""
@@ -152,6 +236,12 @@ def load_robot(name_or_path: str | Path | None = None) -> RobotDescription:
     acc = lim.get("acceleration_deg_s2")
     ratio = gears.get("ratio")
     sets = {k: _inertial_set(k, v, path) for k, v in data.get("inertia", {}).items()}
+    urdf: dict = {}
+    if "urdf" in data:
+        urdf, urdf_set = _urdf_fields(data["urdf"], path)
+        sets = {"urdf": urdf_set, **sets}
+    elif not kin:
+        raise RobotError(f"{path}: neither a [kinematics] DH table nor a [urdf] file")
     if not sets:
         raise RobotError(f"{path}: no [inertia.*] data set")
     desc = RobotDescription(
@@ -159,13 +249,6 @@ def load_robot(name_or_path: str | Path | None = None) -> RobotDescription:
         title=str(data.get("title", data.get("name", path.stem))),
         path=path,
         rated_payload_kg=float(data.get("rated_payload_kg", 0.0)),
-        theta_offset_deg=_vec(kin, "theta_offset_deg", path),
-        d_m=_vec(kin, "d_m", path),
-        a_m=_vec(kin, "a_m", path),
-        alpha_deg=_vec(kin, "alpha_deg", path),
-        opw_mm=dict(kin.get("opw_mm", {})),
-        a3_stretched_deg=float(kin.get("a3_stretched_deg", 0.0)),
-        flange_abc_deg=np.asarray(kin.get("flange_abc_deg", (0.0, 0.0, 0.0)), dtype=float),
         sign=_vec(mapping, "sign", path),
         offset_deg=_vec(mapping, "offset_deg", path),
         axis_min_deg=_vec(lim, "axis_min_deg", path),
@@ -180,7 +263,18 @@ def load_robot(name_or_path: str | Path | None = None) -> RobotDescription:
         inertia_sets=sets,
         default_inertia=str(data.get("default_inertia", next(iter(sets)))),
         raw=data,
+        **_dh_fields(kin, mapping, path),
+        **urdf,
     )
     if np.any(desc.axis_min_deg >= desc.axis_max_deg):
         raise RobotError(f"{path}: axis_min_deg must be below axis_max_deg")
+    if not np.all(np.isin(desc.sign, (-1.0, 1.0))):
+        raise RobotError(f"{path}: [mapping] sign must hold six values -1 or 1")
+    if desc.default_inertia not in sets:
+        raise RobotError(f"{path}: default_inertia {desc.default_inertia!r} is not a data set "
+                         f"(known: {', '.join(sets)})")
+    if desc.urdf_path is not None and desc.has_dh:
+        from .kinematics import check_dh_against_urdf
+
+        check_dh_against_urdf(desc)
     return desc

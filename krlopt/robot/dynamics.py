@@ -13,6 +13,9 @@ Implementation (``benchmarks/bench_dynamics.py``, 301 samples, shared 2-core box
 - the numpy recursion ``RigidKernel`` (1.3 ms, no per-sample loop) is a third implementation:
   ``derivatives_complex_step`` differentiates it by complex step (exact to rounding); the
   ``thesis2023`` variant has its own numpy kernel and uses complex step for ``jvp``.
+- A URDF robot (a side file with ``[urdf]``) has the same revolute-Z chain form (see
+  :mod:`.urdf`: general joint placements, axes turned to z), so the compiled kernel, the numpy
+  kernel and the reference loops all serve it unchanged; only ``thesis2023`` needs a DH robot.
 - Weight compensation (description ``[compensation]``): the static gravity torque that the
   listed links (2 and 3) cause at the listed axis (2) is subtracted from that axis' torque,
   computed in the same recursion (not the wrist links, not the payload).
@@ -376,6 +379,9 @@ def build_dynamics(
     if model not in MODELS:
         raise RobotError(f"unknown dynamics model {model!r} (known: {', '.join(MODELS)})")
     desc = robot if isinstance(robot, RobotDescription) else load_robot(robot)
+    if model == "thesis2023" and (desc.urdf_path is not None or not desc.has_dh):
+        raise RobotError(f"{desc.name}: the thesis2023 model exists for DH robots only (it reproduces "
+                         "the thesis' DH code); use --model rigid")
     inert = desc.inertia(inertia)
     key = (str(desc.path), desc.name, inert.name, _payload_key(payload), bool(compensation), model)
     if key in _CACHE:

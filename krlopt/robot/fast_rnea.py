@@ -250,7 +250,14 @@ class FastRnea:
 
     @classmethod
     def from_model(cls, model, comp_model=None, comp_axis: int | None = None) -> FastRnea:
-        """From a 6-joint revolute-Z Pinocchio model (and the compensated links' model)."""
+        """From a 6-joint revolute-Z Pinocchio model (and the compensated links' model).
+
+        The joint placements may be any rigid transforms (DH or URDF origins); the joints must be
+        revolute about their own z (a URDF chain is brought to that form by :mod:`.urdf`).
+        """
+        kinds = [model.joints[j].shortname() for j in range(1, model.njoints)]
+        if kinds != ["JointModelRZ"] * 6:
+            raise ValueError(f"FastRnea needs six revolute-Z joints, got {kinds}")
 
         def inertias(m):
             ins = [m.inertias[j] for j in range(1, 7)]

@@ -15,6 +15,12 @@ description, so its signs follow from the same table as the forward kinematics: 
 wrist centre (front / overhead), A2 and A3 from the planar two-link problem (two elbows),
 A4..A6 from the wrist rotation (two flips): up to 8 solutions, plus A_i ± 360 where the axis
 ranges allow it.
+
+A URDF robot without a DH table (a side file with ``[urdf]`` and no ``[kinematics]``) gets its
+forward kinematics from the URDF chain (:mod:`.urdf`, vectorised: one 4x4 product per joint
+over all samples) and no inverse: Cartesian points raise :class:`RobotError`, axis points work;
+its Status is None (Turn comes from the axis signs). With a DH table the DH chain serves
+everything kinematic (it was checked against the URDF's flange when the description loaded).
 """
 
 from __future__ import annotations
@@ -67,15 +73,18 @@ def _flange_in_dh6(desc: RobotDescription) -> np.ndarray:
     return out
 
 
+NO_IK = ("this robot description has no closed-form inverse kinematics: use axis points (E6AXIS) "
+         "or add a [kinematics] DH table")
+
+
 def dh_theta(desc: RobotDescription, axes_deg) -> np.ndarray:
     """DH joint angles theta [rad] including theta_offset, shape of ``axes_deg`` (..., 6)."""
-    return np.radians(desc.controller_to_dh(axes_deg) + desc.theta_offset_deg)
+    return np.radians(desc.axes_to_dh_deg(axes_deg))
 
 
 def axes_from_theta(desc: RobotDescription, theta_rad) -> np.ndarray:
     """Controller axes [deg] in (-180, 180] from DH angles theta [rad] (..., 6)."""
-    deg = (np.degrees(theta_rad) - desc.theta_offset_deg - desc.offset_deg) / desc.sign
-    return _wrap180(deg)
+    return _wrap180(desc.dh_deg_to_axes(np.degrees(theta_rad)))
 
 
 def _dh_matrices(theta, d_mm, a_mm, alpha) -> np.ndarray:
@@ -102,7 +111,45 @@ def _chain(desc: RobotDescription, theta, upto: int = 6) -> np.ndarray:
 
 def flange_matrices(desc: RobotDescription, axes_deg) -> np.ndarray:
     """Flange frames in ROBROOT, (..., 4, 4) [mm] for axes (..., 6) [deg]; vectorised."""
+    if not desc.has_dh:
+        return urdf_flange_matrices(desc, axes_deg)
     return _chain(desc, dh_theta(desc, axes_deg)) @ _flange_in_dh6(desc)
+
+
+def urdf_flange_matrices(desc: RobotDescription, axes_deg) -> np.ndarray:
+    """Flange frames (..., 4, 4) [mm] from the URDF chain of a side file; axes (..., 6) [deg]."""
+    from .urdf import load_urdf_arm
+
+    if desc.urdf_path is None:
+        raise RobotError(f"{desc.name}: the description has no [urdf] file")
+    arm = load_urdf_arm(desc.urdf_path, desc.urdf_joints, desc.urdf_flange)
+    placements = arm.placements_mm()
+    theta = np.radians(desc.controller_to_dh(axes_deg))
+    ct, st = np.cos(theta), np.sin(theta)
+    out = np.broadcast_to(np.eye(4), theta.shape[:-1] + (4, 4)).copy()
+    for i in range(6):
+        rz = np.zeros(theta.shape[:-1] + (4, 4))
+        c, s = ct[..., i], st[..., i]
+        rz[..., 0, 0], rz[..., 0, 1], rz[..., 1, 0], rz[..., 1, 1] = c, -s, s, c
+        rz[..., 2, 2] = rz[..., 3, 3] = 1.0
+        out = out @ placements[i] @ rz
+    return out @ arm.flange_mm()
+
+
+def check_dh_against_urdf(desc: RobotDescription, samples: int = 12, tol_mm: float = 1e-3) -> None:
+    """Raise :class:`RobotError` when a side file's DH table and its URDF put the flange apart
+    (position beyond ``tol_mm`` or orientation beyond 1e-6 rad at random axes in the ranges)."""
+    axes = np.random.default_rng(0).uniform(desc.axis_min_deg, desc.axis_max_deg, (samples, 6))
+    dh, urdf = flange_matrices(desc, axes), urdf_flange_matrices(desc, axes)
+    dist = np.linalg.norm(dh[:, :3, 3] - urdf[:, :3, 3], axis=1)
+    turn = np.abs(dh[:, :3, :3] - urdf[:, :3, :3]).max(axis=(1, 2))
+    worst = int(np.argmax(dist / tol_mm + turn / 1e-6))
+    if dist[worst] > tol_mm or turn[worst] > 1e-6:
+        raise RobotError(
+            f"{desc.path}: the [kinematics] DH table and the URDF disagree: at {_fmt_axes(axes[worst])} "
+            f"the flanges are {dist[worst]:.3f} mm apart (rotation entries differ by {turn[worst]:.2g}); "
+            "check the DH table and its sign/offset_deg against the URDF"
+        )
 
 
 def forward_matrix(desc: RobotDescription, axes_deg, tool=None, base=None) -> np.ndarray:
@@ -148,10 +195,12 @@ def status_turn(desc: RobotDescription, axes_deg):
     """KUKA Status and Turn of axes (6,) -> (s, t) ints, or (N, 6) -> two (N,) int arrays.
 
     T bit i: A(i+1) < 0. S bit 0: wrist centre behind axis 1 (negative x in the frame turned
-    with A1); bit 1: A3 >= ``a3_stretched_deg``; bit 2: A5 < 0.
+    with A1); bit 1: A3 >= ``a3_stretched_deg``; bit 2: A5 < 0. Without a DH table S is None.
     """
     axes = np.asarray(axes_deg, dtype=float)
     turn = ((axes < 0.0) * (1 << np.arange(6))).sum(axis=-1)
+    if not desc.has_dh:
+        return None, (int(turn) if axes.ndim == 1 else turn.astype(int))
     theta1 = dh_theta(desc, axes)[..., 0]
     wc = wrist_centres(desc, axes)
     ahead = wc[..., 0] * np.cos(theta1) + wc[..., 1] * np.sin(theta1)
@@ -166,6 +215,8 @@ def status_turn(desc: RobotDescription, axes_deg):
 
 
 def _check_structure(desc: RobotDescription) -> None:
+    if not desc.has_dh:
+        raise RobotError(f"{desc.name}: {NO_IK}")
     alpha = np.asarray(desc.alpha_deg)
     right = np.isclose(np.abs(alpha[[0, 2, 3, 4]]), 90.0).all() and np.isclose(alpha[[1, 5]], 0.0).all()
     zero = np.isclose(desc.d_m[[1, 2, 4]], 0.0).all() and np.isclose(desc.a_m[3:], 0.0).all()

@@ -7,6 +7,11 @@ theta6 = A6 + 90 deg, theta_offset = 0). Body i is expressed in joint frame i (D
 turned by theta_i + theta_offset_i), so DH frame i = joint frame i * B_i, B_i = Tz Tx Rx.
 The ``flange`` frame is KUKA's flange (x out of the flange; aligned with the base at
 A = (0,-90,90,0,0,0)); see :data:`FLANGE_ROTATION`.
+
+A URDF robot (``desc.urdf_path``) gets its chain from :mod:`.urdf` instead: six revolute-Z joints
+at the URDF's joint placements (turned so that each axis is z), variable = the URDF joint value
+``radians(desc.controller_to_dh(A))``, and the URDF's ``flange`` frame on joint 6. Its inertial
+set ``urdf`` is the URDF's link inertias in those joint frames.
 """
 
 from __future__ import annotations
@@ -56,8 +61,19 @@ def joint_placements(desc: RobotDescription) -> list[pin.SE3]:
     return out
 
 
+def _urdf_arm(desc: RobotDescription):
+    from .urdf import load_urdf_arm
+
+    return load_urdf_arm(desc.urdf_path, desc.urdf_joints, desc.urdf_flange)
+
+
 def kinematic_model(desc: RobotDescription) -> pin.Model:
     """Massless chain with the ``flange`` frame; for placing inertias."""
+    if desc.urdf_path is not None:
+        model = pin.Model(_urdf_arm(desc).model)
+        for j in range(1, model.njoints):
+            model.inertias[j] = pin.Inertia.Zero()
+        return model
     model = pin.Model()
     parent = 0
     for i, placement in enumerate(joint_placements(desc)):
@@ -76,12 +92,19 @@ def joint_frames(model: pin.Model, theta_rad) -> list[pin.SE3]:
 
 def link_inertias(desc: RobotDescription, inertia: InertialSet) -> list[pin.Inertia]:
     """The inertial set as pin.Inertia in each joint frame (6 entries)."""
-    if inertia.frame == "base-at-pose":
+    if inertia.frame == "urdf":  # given in the joint frames of the URDF chain
+        if desc.urdf_path is None:
+            raise RobotError(f"{desc.name}: inertial set {inertia.name!r} needs a [urdf] file")
+        frames = [pin.SE3.Identity()] * 6
+    elif inertia.frame == "base-at-pose":
         if inertia.pose_deg is None:
             raise RobotError(f"{desc.name}: inertial set {inertia.name!r} needs pose_deg")
         theta = np.radians(desc.controller_to_dh(inertia.pose_deg))
         frames = joint_frames(kinematic_model(desc), theta)
     elif inertia.frame == "link":
+        if desc.urdf_path is not None or not desc.has_dh:
+            raise RobotError(f"{desc.name}: inertial set {inertia.name!r} in DH link frames needs a DH "
+                             "robot (for a URDF robot give it base-at-pose)")
         frames = [dh_link_transform(desc, i).inverse() for i in range(6)]  # DH frame i given
     else:
         raise RobotError(f"{desc.name}: inertial set {inertia.name!r}: unknown frame {inertia.frame!r}")
