@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import traceback
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -28,6 +29,7 @@ from .optimize.solve import optimize_via
 from .results import FileResult, MoveResult
 from .robot.description import load_robot
 from .robot.dynamics import build_dynamics
+from .robot.payload import DefaultLoadWarning
 from .safety import unsafe_result, written_via
 
 SAVING_THRESHOLD_J = 0.5  # below this a via point is not worth writing
@@ -146,8 +148,13 @@ def _optimise_move(program, job, motion, config, settings: Settings, record: Mov
         duration = estimate_duration(desc, start.axes, end.axes, vel_percent=vel)
     record.duration_s = round(duration, 6)
     max_dev = float(flag_opts.get("max_deviation", settings.max_deviation_mm or 0)) or None
-    dyn = build_dynamics(settings.robot, inertia=settings.inertia, payload=ctx_end.load,
-                         compensation=settings.compensation, model=settings.model)
+    with warnings.catch_warnings():  # said in the record instead, for every move it concerns
+        warnings.simplefilter("ignore", DefaultLoadWarning)
+        dyn = build_dynamics(settings.robot, inertia=settings.inertia, payload=ctx_end.load,
+                             compensation=settings.compensation, model=settings.model)
+    note = ""
+    if ctx_end.load is not None and float(ctx_end.load.mass_kg) == -1.0:
+        note = f"LOAD_DATA M -1: the rated payload of {desc.rated_payload_kg:g} kg was assumed"
     if np.allclose(start.axes, end.axes, atol=1e-6):
         record.status, record.reason = "unchanged", "start and end coincide: nothing to optimise"
         return None
@@ -201,6 +208,7 @@ def _optimise_move(program, job, motion, config, settings: Settings, record: Mov
         record.reason = f"no saving above {settings.min_saving_j} J: the original path is kept"
         return None
     record.status = "optimized"
+    record.reason = note
     return via
 
 

@@ -29,3 +29,17 @@ def test_palletising_move_is_simulated_with_its_150_kg_load():
     empty = simulate(build_dynamics(), start, end, duration=move["duration_s"], vel_percent=80)
     assert move["energy_initial_j"] == pytest.approx(loaded.energy_j, rel=1e-6)
     assert abs(loaded.energy_j - empty.energy_j) > 50.0
+
+
+def test_default_load_is_the_rated_payload_and_said_so(tmp_path):
+    import shutil
+
+    work = tmp_path / "in"
+    shutil.copytree(SAMPLES / "palettieren", work)
+    config = work / "$config.dat"
+    text = config.read_bytes().replace(b"LOAD_DATA[2]={M 150.0", b"LOAD_DATA[2]={M -1")
+    config.write_bytes(text)
+    result = CliRunner().invoke(cli, ["optimize", str(work), "--dry-run", "--format", "json", "--no-progress"])
+    assert result.exit_code == 0, result.output
+    move = next(m for m in json.loads(result.stdout)["moves"] if m["point"] == "XP4")
+    assert "M -1" in move["reason"] and "210 kg" in move["reason"]
