@@ -60,19 +60,15 @@ def _error_entry(exc: KrlError, path) -> dict:
 
 def _joint_space(desc, program, motion, config, start_known, end_known, reasons):
     """Start/end known in joint space (IK with S/T, tool, base); reasons appended when not."""
-    if start_known:
-        try:
-            resolve_start(desc, program, motion, config)
-        except KrlError as exc:
-            start_known = False
-            reasons.append(f"start: {getattr(exc, 'message', str(exc))}")
-    if end_known:
-        try:
-            resolve_end(desc, program, motion, config)
-        except KrlError as exc:
-            end_known = False
-            reasons.append(f"end: {getattr(exc, 'message', str(exc))}")
-    return start_known, end_known
+    known = {"start": start_known, "end": end_known}
+    for what, resolve in (("start", resolve_start), ("end", resolve_end)):
+        if known[what]:
+            try:
+                resolve(desc, program, motion, config)
+            except KrlError as exc:
+                known[what] = False
+                reasons.append(f"{what}: {getattr(exc, 'message', str(exc))}")
+    return known["start"], known["end"]
 
 
 def scan_paths(paths, all_ptp: bool = False, robot: str | None = None, config_path=None) -> dict:
