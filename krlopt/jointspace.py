@@ -151,6 +151,9 @@ def resolve_point(
         agg, type_name = literal, (literal.type_name or "").upper()
         if not type_name:
             type_name = "E6AXIS" if agg.get("A1") is not None else "E6POS"
+    elif decl is None and name and name.startswith("$"):
+        raise KrlDataError(f"point {name} is a system variable: its value is known only on the "
+                           "controller (name a taught point instead, or ;@krlopt start=POINT)", *where)
     elif decl is None:
         raise KrlDataError(f"point {name} is not declared in the .dat or .src ({_dat_hint(program, name)})",
                            *where)

@@ -269,8 +269,9 @@ def _process_program(job: ProgramJob, settings: Settings) -> ProgramOutcome:
         try:
             existing = existing_via(program, motion)
             via = _optimise_move(program, job, motion, config, settings, record, existing)
-        except KrlError as exc:
-            record.status, record.reason = "failed", str(exc).splitlines()[0]
+        except KrlError as exc:  # failed when the programmer asked for the move, else skipped
+            record.status = "failed" if motion.flag is not None else "skipped"
+            record.reason = str(exc).splitlines()[0]
             if config_error:
                 record.reason += f" ($config.dat: {config_error})"
             continue

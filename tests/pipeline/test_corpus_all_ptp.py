@@ -1,0 +1,74 @@
+"""Issue 6 over the real corpus: `krlopt optimize --all-ptp` on every program of
+../shared/corpus/krl gives insert-only, re-parsing output, and a second run changes no byte.
+
+The corpus was taught on other robots than the KR 210 R2700-2, so most Cartesian points are
+out of its reach: those moves are skipped with a reason, never half-written."""
+
+from __future__ import annotations
+
+import difflib
+import json
+
+import pytest
+from click.testing import CliRunner
+
+from krlopt.cli import cli
+from krlopt.krl.parse import parse_program
+from tests.conftest import tree_hash
+
+
+def _insert_only(old: bytes, new: bytes) -> bool:
+    ops = difflib.SequenceMatcher(a=old.splitlines(True), b=new.splitlines(True), autojunk=False).get_opcodes()
+    return all(tag in ("equal", "insert") for tag, *_ in ops)
+
+
+@pytest.fixture(scope="module")
+def corpus_run(corpus_dir, tmp_path_factory):
+    out = tmp_path_factory.mktemp("corpus") / "out"
+    before = tree_hash(corpus_dir)
+    result = CliRunner().invoke(cli, ["optimize", str(corpus_dir), "-o", str(out), "--all-ptp",
+                                      "--format", "json", "--no-progress", "--jobs", "2"])
+    assert result.exit_code in (0, 1), result.output
+    assert tree_hash(corpus_dir) == before
+    return out, json.loads(result.stdout)
+
+
+def test_every_move_has_a_status_and_unwritten_ones_a_reason(corpus_run):
+    _, doc = corpus_run
+    assert len(doc["moves"]) > 100
+    assert any(m["status"] == "optimized" for m in doc["moves"])
+    for move in doc["moves"]:
+        assert move["status"] in ("optimized", "unchanged", "skipped", "failed")
+        if move["status"] != "optimized":
+            assert move["reason"], move
+
+
+def test_output_is_insert_only_and_reparses(corpus_run, corpus_dir):
+    out, doc = corpus_run
+    written = [f for f in doc["files"] if f["status"] == "written"]
+    assert written
+    changed = 0
+    for original in sorted(p for p in corpus_dir.rglob("*") if p.is_file()):
+        rel = original.relative_to(corpus_dir)
+        new = (out / rel).read_bytes()
+        old = original.read_bytes()
+        if new != old:
+            changed += 1
+            assert _insert_only(old, new), rel
+    assert changed >= len(written)
+    for entry in written:
+        src = out / entry["file"]
+        program = parse_program(src)
+        vias = [m for m in program.motions if (m.target or "").upper().startswith("XVIAJUSTOPTUP")]
+        assert len(vias) == entry["optimized"], entry["file"]
+        for via in vias:
+            assert program.find_point(via.target) is not None
+
+
+def test_second_run_changes_no_byte(corpus_run, tmp_path):
+    out, _ = corpus_run
+    again = tmp_path / "again"
+    result = CliRunner().invoke(cli, ["optimize", str(out), "-o", str(again), "--all-ptp",
+                                      "--format", "json", "--no-progress", "--jobs", "2"])
+    assert result.exit_code in (0, 1), result.output
+    assert tree_hash(again) == tree_hash(out)
