@@ -45,10 +45,11 @@ def _fmt(value, digits=1) -> str:
 def moves_table(moves: Sequence[MoveResult]) -> str:
     """A fixed-width table of the moves for the terminal."""
     header = ["program", "line", "point", "status", "E before [J]", "E after [J]", "saving [J]",
-              "saving %", "reason"]
+              "saving %", "TCP dev [mm]", "reason"]
     rows = [
         [m.program, str(m.line), m.point or "-", m.status, _fmt(m.energy_initial_j),
-         _fmt(m.energy_optimized_j), _fmt(m.saving_j), _fmt(m.saving_pct), m.reason or ""]
+         _fmt(m.energy_optimized_j), _fmt(m.saving_j), _fmt(m.saving_pct),
+         _fmt(m.max_tcp_deviation_mm, 0), m.reason or ""]
         for m in moves
     ]
     widths = [max(len(r[i]) for r in [header, *rows]) for i in range(len(header) - 1)]
