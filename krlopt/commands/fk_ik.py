@@ -104,7 +104,7 @@ def fk_command(axis, tool_text, base_text, robot, fmt) -> None:
         return
     click.echo(
         "".join(f"{k:>3} {pose[k]:.4f}" + (" mm" if k in "xyz" else " deg") + "\n" for k in "xyzabc")
-        + f"  s {pose['s']}\n  t {pose['t']}"
+        + f"  s {'-' if pose['s'] is None else pose['s']}\n  t {pose['t']}"
     )
 
 
