@@ -26,6 +26,18 @@ def frame_values(frame) -> np.ndarray:
     return values
 
 
+def rot_x(angle_rad: float) -> np.ndarray:
+    """(3, 3) rotation about x by ``angle_rad``."""
+    c, s = np.cos(angle_rad), np.sin(angle_rad)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+def rot_z(angle_rad: float) -> np.ndarray:
+    """(3, 3) rotation about z by ``angle_rad``."""
+    c, s = np.cos(angle_rad), np.sin(angle_rad)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
 def rotation_abc(a_deg, b_deg, c_deg) -> np.ndarray:
     """``Rz(A) · Ry(B) · Rx(C)`` for scalars (3, 3) or arrays of shape S (S + (3, 3))."""
     a, b, c = (np.radians(np.asarray(v, dtype=float)) for v in (a_deg, b_deg, c_deg))

@@ -32,7 +32,7 @@ import numpy as np
 
 from ..errors import AxisRangeError, RobotError, UnreachableError
 from .description import RobotDescription
-from .frames import as_matrix, invert, matrices_to_frames, rotation_abc
+from .frames import as_matrix, invert, matrices_to_frames, rot_x, rot_z, rotation_abc
 
 _RANGE_TOL = 1e-9  # deg, as RobotDescription.check_axes
 _SINGULAR = 1e-9  # |sin| below which a joint angle is indeterminate (wrist / shoulder)
@@ -227,14 +227,6 @@ def _check_structure(desc: RobotDescription) -> None:
         )
 
 
-def _rot_x(alpha: float) -> np.ndarray:
-    c, s = np.cos(alpha), np.sin(alpha)
-    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
-
-
-def _rot_z(theta: float) -> np.ndarray:
-    c, s = np.cos(theta), np.sin(theta)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 def _solve_dh6(desc: RobotDescription, t06: np.ndarray, hint_deg: np.ndarray) -> np.ndarray:
@@ -273,8 +265,8 @@ def _solve_dh6(desc: RobotDescription, t06: np.ndarray, hint_deg: np.ndarray) ->
                     theta5 = np.arctan2(s5 * sigma * sin_abs, cos5)
                 else:  # axes 4 and 6 in line: keep A4 from the hint, A5 exactly 0 (or 180)
                     theta4, theta5 = hint[3], np.arccos(np.sign(cos5))
-                m = _rot_x(alpha[3]) @ _rot_z(theta5) @ _rot_x(alpha[4])
-                n = m.T @ _rot_z(theta4).T @ r36
+                m = rot_x(alpha[3]) @ rot_z(theta5) @ rot_x(alpha[4])
+                n = m.T @ rot_z(theta4).T @ r36
                 theta6 = np.arctan2(n[1, 0], n[0, 0])
                 solutions.append([theta1, theta2, theta3, theta4, theta5, theta6])
     if not solutions:

@@ -21,6 +21,7 @@ import pinocchio as pin
 
 from ..errors import RobotError
 from .description import InertialSet, RobotDescription
+from .frames import rot_x, rot_z, rotation_abc
 
 # Flange frame in DH frame 6: KUKA's flange has x out of the flange (= DH z6) and is aligned
 # with the base at A = (0,-90,90,0,0,0) (checked against the published URDF's flange).
@@ -29,24 +30,14 @@ FLANGE_ROTATION = np.array([[0.0, -1.0, 0.0], [0.0, 0.0, -1.0], [1.0, 0.0, 0.0]]
 
 def flange_rotation(desc) -> np.ndarray:
     """(3, 3) flange frame in DH frame 6 from the description's ``flange_abc_deg``."""
-    from .frames import rotation_abc
-
     return np.asarray(rotation_abc(*desc.flange_abc_deg), dtype=float)
 
 
-def _rx(a: float) -> np.ndarray:
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
-
-
-def _rz(a: float) -> np.ndarray:
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 def dh_link_transform(desc: RobotDescription, i: int) -> pin.SE3:
     """B_i = Tz(d_i) Tx(a_i) Rx(alpha_i): joint frame i -> DH frame i (i = 0..5)."""
-    return pin.SE3(_rx(np.radians(desc.alpha_deg[i])), np.array([desc.a_m[i], 0.0, desc.d_m[i]]))
+    return pin.SE3(rot_x(np.radians(desc.alpha_deg[i])), np.array([desc.a_m[i], 0.0, desc.d_m[i]]))
 
 
 def joint_placements(desc: RobotDescription) -> list[pin.SE3]:
@@ -57,7 +48,7 @@ def joint_placements(desc: RobotDescription) -> list[pin.SE3]:
     out = []
     for i in range(6):
         parent = pin.SE3.Identity() if i == 0 else dh_link_transform(desc, i - 1)
-        out.append(parent * pin.SE3(_rz(np.radians(desc.theta_offset_deg[i])), np.zeros(3)))
+        out.append(parent * pin.SE3(rot_z(np.radians(desc.theta_offset_deg[i])), np.zeros(3)))
     return out
 
 
