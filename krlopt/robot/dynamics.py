@@ -172,15 +172,18 @@ class RigidKernel:
             fj = forces[j]
             nj = _vadd(moments[j], _cross(self.com[j], fj))
             if f is not None:
-                fc = _matvec(self.rot[j + 1], _rz(cos[j + 1], sin[j + 1], f))
-                nc = _matvec(self.rot[j + 1], _rz(cos[j + 1], sin[j + 1], n))
-                fj = _vadd(fj, fc)
-                nj = _vadd(nj, nc, _cross(self.pos[j + 1], fc))
+                fj, nj = self._add_child(j, cos, sin, f, n, fj, nj)
             f, n = fj, nj
             tau[j] = n[2]
         if self.comp is not None:
             tau[self.comp[0]] = tau[self.comp[0]] - self._static(ups, cos, sin)
         return tau
+
+    def _add_child(self, j, cos, sin, f, n, fj, nj):
+        """Link j's force and moment plus what link j + 1 (force f, moment n) exerts on it."""
+        fc = _matvec(self.rot[j + 1], _rz(cos[j + 1], sin[j + 1], f))
+        nc = _matvec(self.rot[j + 1], _rz(cos[j + 1], sin[j + 1], n))
+        return _vadd(fj, fc), _vadd(nj, nc, _cross(self.pos[j + 1], fc))
 
     def _static(self, ups, cos, sin):
         """Static gravity torque (M,) that the compensated links cause at the compensated axis."""
@@ -190,10 +193,7 @@ class RigidKernel:
             fj = _scale(self.mass[j], ups[j]) if j in links else (0.0, 0.0, 0.0)
             nj = _cross(self.com[j], fj)
             if f is not None:
-                fc = _matvec(self.rot[j + 1], _rz(cos[j + 1], sin[j + 1], f))
-                nc = _matvec(self.rot[j + 1], _rz(cos[j + 1], sin[j + 1], n))
-                fj = _vadd(fj, fc)
-                nj = _vadd(nj, nc, _cross(self.pos[j + 1], fc))
+                fj, nj = self._add_child(j, cos, sin, f, n, fj, nj)
             f, n = fj, nj
         return n[2]
 
