@@ -18,7 +18,8 @@ from tests.conftest import tree_hash
 
 
 def _insert_only(old: bytes, new: bytes) -> bool:
-    ops = difflib.SequenceMatcher(a=old.splitlines(True), b=new.splitlines(True), autojunk=False).get_opcodes()
+    matcher = difflib.SequenceMatcher(a=old.splitlines(True), b=new.splitlines(True), autojunk=False)
+    ops = matcher.get_opcodes()
     return all(tag in ("equal", "insert") for tag, *_ in ops)
 
 

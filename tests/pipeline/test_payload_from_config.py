@@ -39,7 +39,8 @@ def test_default_load_is_the_rated_payload_and_said_so(tmp_path):
     config = work / "$config.dat"
     text = config.read_bytes().replace(b"LOAD_DATA[2]={M 150.0", b"LOAD_DATA[2]={M -1")
     config.write_bytes(text)
-    result = CliRunner().invoke(cli, ["optimize", str(work), "--dry-run", "--format", "json", "--no-progress"])
+    result = CliRunner().invoke(cli, ["optimize", str(work), "--dry-run", "--format", "json",
+                                      "--no-progress"])
     assert result.exit_code == 0, result.output
     move = next(m for m in json.loads(result.stdout)["moves"] if m["point"] == "XP4")
     assert "M -1" in move["reason"] and "210 kg" in move["reason"]
