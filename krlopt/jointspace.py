@@ -237,3 +237,36 @@ def resolve_move(desc: RobotDescription, program: Program, motion: Motion,
     start = resolve_start(desc, program, first or motion, config)
     end, ctx = resolve_end(desc, program, motion, config, near=start.axes)
     return JointMove(start, end, ctx)
+
+
+@dataclass
+class WrittenMove:
+    """A PTP move as a program has it: joint-space start/end, krlopt's via point if it wrote
+    one, the flag's duration (None when the program gives none) and the tool/base/load."""
+
+    start: np.ndarray
+    end: np.ndarray
+    via: np.ndarray | None
+    duration_s: float | None
+    vel_percent: float
+    context: PointContext
+
+
+def move_at_line(desc: RobotDescription, program: Program, line: int,
+                 config: ControllerConfig | None) -> WrittenMove:
+    """The move of the motion statement on ``line`` of the program's .src; raises KrlDataError."""
+    from .emit import existing_via, via_values
+
+    motion = next((m for m in program.motions if m.line == line), None)
+    if motion is None:
+        path = program.src.path if program.src is not None else None
+        lines = ", ".join(str(m.line) for m in program.motions[:12])
+        raise KrlDataError(f"no motion statement on line {line} (motions on lines {lines}, ...)", path, line)
+    via_motion = existing_via(program, motion)
+    move = resolve_move(desc, program, motion, config, first=via_motion)
+    options = motion.flag.options if motion.flag is not None else {}
+    return WrittenMove(
+        start=move.start.axes, end=move.end.axes,
+        via=None if via_motion is None else np.asarray(via_values(program, via_motion), dtype=float),
+        duration_s=float(options["duration"]) if "duration" in options else None,
+        vel_percent=motion.vel_percent or 100.0, context=move.context)

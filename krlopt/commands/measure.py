@@ -52,13 +52,19 @@ class _Failure(click.ClickException):
                    "simulated with its measured duration].")
 @click.option("--move", "move_number", type=click.IntRange(min=1), default=None, metavar="N",
               help="With --compare: compare with move N (1-based).")
+@click.option("--program", "program_path", type=click.Path(exists=True, dir_okay=False), default=None,
+              metavar="FILE.src", help="Instead of --compare: the move at --line of this program (its "
+              "start, end, duration flag and any via point krlopt wrote; tool/load from $config.dat).")
+@click.option("--line", "program_line", type=click.IntRange(min=1), default=None, metavar="N",
+              help="With --program: the line of the move's motion statement.")
 @click.option("--robot", default=None, metavar="NAME|FILE",
               help="Built-in robot name or a robot description .toml [default: kr210-r2700-2].")
 @click.option("--model", type=click.Choice(["rigid", "thesis2023"]), default="rigid", show_default=True,
               help="Dynamics model for --compare.")
 @click.option("--no-compensation", is_flag=True, help="With --compare: simulate without weight compensation.")
 def command(log, fmt, plot, threshold_w, release_w, min_duration, merge_gap, cutoff_hz, order, torque_tag,
-            angle_tag, strict, compare, via, duration, move_number, robot, model, no_compensation) -> None:
+            angle_tag, strict, compare, via, duration, move_number, program_path, program_line, robot, model,
+            no_compensation) -> None:
     """Energy of the moves recorded on the robot, per energy model.
 
     LOG is a CSV with columns time_s, a1..a6 (deg) and tau1..tau6 (gear-output torque, Nm),
@@ -70,18 +76,28 @@ def command(log, fmt, plot, threshold_w, release_w, min_duration, merge_gap, cut
 
     With --compare START END the model simulates that move and its figures are shown beside
     the matched measured move, with the error in % ((simulated - measured) / measured).
+    --program FILE.src --line N takes the move from a program instead, as krlopt wrote it.
     """
-    if (duration is not None or move_number is not None or via is not None) and compare is None:
-        raise click.UsageError("--via, --duration and --move need --compare START END")
-    start = end = via_deg = None
+    if (program_path is None) != (program_line is None):
+        raise click.UsageError("--program and --line go together")
+    if program_path is not None and (compare is not None or via is not None):
+        raise click.UsageError("give either --compare START END or --program FILE --line N")
+    if (duration is not None or move_number is not None or via is not None) and compare is None \
+            and program_path is None:
+        raise click.UsageError("--via, --duration and --move need --compare START END (or --program)")
+    start = end = via_deg = payload = None
     if compare is not None:
         start = axes_from_option(compare[0], "--compare START")
         end = axes_from_option(compare[1], "--compare END")
         via_deg = axes_from_option(via, "--via") if via is not None else None
     try:
+        if program_path is not None:
+            start, end, via_deg, flagged, payload = _program_move(program_path, program_line, robot)
+            duration = duration if duration is not None else flagged
         document, text, warnings = _run(log, plot, threshold_w, release_w, min_duration, merge_gap,
                                         cutoff_hz, order, torque_tag, angle_tag, strict, start, end,
-                                        via_deg, duration, move_number, robot, model, not no_compensation)
+                                        via_deg, duration, move_number, robot, model, not no_compensation,
+                                        payload, by_pose=program_path is not None)
     except KrlError as exc:
         raise _Failure(str(exc)) from None
     for warning in warnings:
@@ -90,7 +106,8 @@ def command(log, fmt, plot, threshold_w, release_w, min_duration, merge_gap, cut
 
 
 def _run(log, plot, threshold_w, release_w, min_duration, merge_gap, cutoff_hz, order, torque_tag,
-         angle_tag, strict, start, end, via_deg, duration, move_number, robot, model, compensation):
+         angle_tag, strict, start, end, via_deg, duration, move_number, robot, model, compensation,
+         payload=None, by_pose=False):
     from ..measure.compare import compare as compare_move
     from ..measure.measure import measure
     from ..measure.plot import plot_measurement
@@ -105,13 +122,30 @@ def _run(log, plot, threshold_w, release_w, min_duration, merge_gap, cutoff_hz, 
     document = result.to_dict()
     comparison = None
     if start is not None:
-        dyn = build_dynamics(robot, compensation=compensation, model=model)
+        dyn = build_dynamics(robot, payload=payload, compensation=compensation, model=model)
         comparison = compare_move(result, start, end, via_deg=via_deg, duration=duration, number=move_number,
-                                  dynamics=dyn)
+                                  dynamics=dyn, by_pose=by_pose)
         document["compare"] = comparison.to_dict()
     if plot:
         plot_measurement(result, plot, comparison)
     return document, _table(document), result.warnings
+
+
+def _program_move(path, line, robot):
+    """(start, end, via or None, flag duration or None, load) of the move at ``line`` of ``path``."""
+    from pathlib import Path
+
+    from ..jointspace import move_at_line
+    from ..krl.config import load_config
+    from ..krl.discover import find_config
+    from ..krl.parse import parse_program
+    from ..robot.description import load_robot
+
+    program = parse_program(Path(path))
+    config_path = find_config(Path(path), [Path(path).parent.parent])
+    config = load_config(config_path) if config_path is not None else None
+    move = move_at_line(load_robot(robot), program, line, config)
+    return move.start, move.end, move.via, move.duration_s, move.context.load
 
 
 def _fmt(value, spec=".1f") -> str:

@@ -49,10 +49,10 @@ def pose_distance(move: MeasuredMove, start_deg, end_deg) -> float:
 
 
 def pick_move(measurement: Measurement, start_deg, end_deg, number: int | None = None,
-              duration: float | None = None) -> tuple[MeasuredMove, str]:
-    """The move to compare: ``number`` (1-based) if given, else the one whose duration is
-    closest to ``duration`` if given, else the one whose measured start and end angles are
-    closest to ``start_deg``/``end_deg``. Returns the move and how it was chosen."""
+              duration: float | None = None, by_pose: bool = False) -> tuple[MeasuredMove, str]:
+    """The move to compare: ``number`` (1-based) if given, else (unless ``by_pose``) the one
+    whose duration is closest to ``duration`` if given, else the one whose measured start and
+    end angles are closest to ``start_deg``/``end_deg``. Returns the move and how it was chosen."""
     moves = measurement.moves
     if not moves:
         raise KrlDataError("no move found in the trace to compare with", measurement.path)
@@ -61,14 +61,14 @@ def pick_move(measurement: Measurement, start_deg, end_deg, number: int | None =
             raise KrlDataError(f"move {number} asked for, the trace has {len(moves)} move(s)",
                                measurement.path)
         return moves[number - 1], "number"
-    if duration is not None:
+    if duration is not None and not by_pose:
         return min(moves, key=lambda m: abs(m.duration_s - duration)), "duration"
     start, end = np.asarray(start_deg, float), np.asarray(end_deg, float)
     return min(moves, key=lambda m: pose_distance(m, start, end)), "pose"
 
 
 def compare(measurement: Measurement, start_deg, end_deg, *, via_deg=None, duration: float | None = None,
-            number: int | None = None, dynamics=None) -> Comparison:
+            number: int | None = None, dynamics=None, by_pose: bool = False) -> Comparison:
     """Simulate start -> via -> end and set it beside the matched measured move (:func:`pick_move`).
 
     ``via_deg`` (6,) defaults to the midpoint, i.e. the plain PTP move.
@@ -79,7 +79,7 @@ def compare(measurement: Measurement, start_deg, end_deg, *, via_deg=None, durat
     from ..robot.dynamics import build_dynamics
 
     start, end = np.asarray(start_deg, float), np.asarray(end_deg, float)
-    move, how = pick_move(measurement, start, end, number, duration)
+    move, how = pick_move(measurement, start, end, number, duration, by_pose)
     sim_duration = duration if duration is not None else move.duration_s
     if not sim_duration > 0:
         raise KrlDataError(f"move {move.number} has no duration to simulate", measurement.path)
