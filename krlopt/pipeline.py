@@ -145,7 +145,8 @@ def _optimise_move(program, job, motion, config, settings: Settings, record: Mov
     flag_opts = motion.flag.options if motion.flag is not None else {}
     duration = float(flag_opts["duration"]) if "duration" in flag_opts else None
     if duration is None:
-        duration = estimate_duration(desc, start.axes, end.axes, vel_percent=vel)
+        duration = estimate_duration(desc, start.axes, end.axes, vel_percent=vel,
+                                     acc_percent=_acc_percent(program, motion))
     record.duration_s = round(duration, 6)
     max_dev = float(flag_opts.get("max_deviation", settings.max_deviation_mm or 0)) or None
     with warnings.catch_warnings():  # said in the record instead, for every move it concerns
@@ -210,6 +211,13 @@ def _optimise_move(program, job, motion, config, settings: Settings, record: Mov
     record.status = "optimized"
     record.reason = note
     return via
+
+
+def _acc_percent(program, motion) -> float:
+    """ACC [%] of the motion's PDAT (100 when it has none or it holds no usable value)."""
+    decl = program.find_point(motion.pdat) if motion.pdat else None
+    acc = decl.value.number("ACC") if decl is not None and hasattr(decl.value, "number") else None
+    return float(acc) if acc is not None and 0 < acc <= 100 else 100.0
 
 
 def _round(value, digits):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import pytest
 from click.testing import CliRunner
 
 from krlopt.cli import cli
@@ -60,3 +61,28 @@ def test_skip_flag_leaves_the_move_alone_even_with_all_ptp(tmp_path):
     code, moves = _run(folder, "--all-ptp")
     assert code == 0
     assert [m["line"] for m in moves] == [2]
+
+
+def test_estimated_duration_follows_vel_and_the_pdat_acc(tmp_path):
+    """Without duration=, the move takes as long as a synchronous PTP move at its VEL and ACC."""
+    from krlopt.motion.duration import estimate_duration
+    from krlopt.robot.description import load_robot
+
+    folder = tmp_path / "cell"
+    folder.mkdir()
+    fold = (";FOLD PTP HOME Vel=50 % PDAT1 Tool[0] Base[0];%{PE}%R 8.3.48,%MKUKATPBASIS,%CMOVE,%VPTP,"
+            "%P 1:PTP, 2:HOME, 3:, 5:50, 7:PDAT1\n$BWDSTART=FALSE\nPDAT_ACT=PPDAT1\nFDAT_ACT=FHOME\n"
+            "BAS(#PTP_PARAMS,50)\nPTP XHOME\n;ENDFOLD\n")
+    (folder / "Cell.src").write_text(f"DEF Cell( )\nPTP XLAST\n;@krlopt\n{fold}END\n", encoding="ascii")
+    (folder / "Cell.dat").write_text(
+        f"DEFDAT Cell\nDECL E6AXIS XHOME={HOME}\nDECL E6AXIS XLAST={LAST}\n"
+        'DECL FDAT FHOME={TOOL_NO 0,BASE_NO 0,IPO_FRAME #BASE,POINT2[] " ",TQ_STATE FALSE}\n'
+        "DECL PDAT PPDAT1={VEL 50.000,ACC 40.000,APO_DIST 100.000,APO_MODE #CDIS,GEAR_JERK 100.000,"
+        "EXAX_IGN 0}\nENDDAT\n", encoding="ascii")
+    code, moves = _run(folder)
+    assert code == 0
+    expected = estimate_duration(load_robot(), [-53.8, -70.34, 98.82, -69.87, -58.7, 55.7],
+                                 [-7.61, -119.27, 88.49, 10.27, 32.41, -10.19], vel_percent=50,
+                                 acc_percent=40)
+    assert moves[0]["duration_s"] == pytest.approx(expected, abs=1e-6)
+    assert moves[0]["duration_s"] > 1.9  # half speed, 40 % acceleration: well above 1.2 s
