@@ -18,7 +18,7 @@ Where things go (what the teach pendant or a KRL programmer would do):
   like the last declaration.
 * Values: rounded to the controller's 32-bit REAL and written in the shortest digits that read
   back to it (``names.format_real``); those rounded values are what the edit reports. External
-  axes E1..E6 are copied from the flagged target (0.0 when it has none).
+  axes E1..E6 are where the original move has them at half time (see :func:`_external_axes`).
 
 Every plan is re-parsed with the project's parser before it is returned (:func:`verify`).
 """
@@ -137,16 +137,27 @@ def round_via(via_deg: Sequence[float]) -> tuple[tuple[float, ...], list[str]]:
     return tuple(float(t) for t in texts), texts
 
 
+def _external_values(program: Program, name: str | None, literal) -> list[float | None]:
+    """E1..E6 of a point (None where it gives none)."""
+    if literal is not None:
+        return [literal.number(f"E{i}") for i in range(1, 7)]
+    text = _decl_text(program, name)
+    found = [_first(rf"\bE{i}\s+({_NUMBER})", text) for i in range(1, 7)]
+    return [None if v is None else float(v) for v in found]
+
+
 def _external_axes(program: Program, motion: Motion) -> list[str]:
-    """E1..E6 of the flagged target as text (0.0 when it has none)."""
-    text = _decl_text(program, motion.target)
-    if not text and motion.target_literal is not None:
-        values = [motion.target_literal.number(f"E{i}") for i in range(1, 7)]
-        return [names.format_real(v) if v is not None else "0.0" for v in values]
+    """``E1 ..`` .. ``E6 ..`` of the via point: where the original move has its external axes at
+    half time, i.e. the midpoint of start and target where both give a value, else the one
+    that does; an external axis that neither gives is left out (it keeps its position)."""
+    target = _external_values(program, motion.target, motion.target_literal)
+    start = (_external_values(program, motion.start.point, motion.start.literal)
+             if motion.start.known else [None] * 6)
     out = []
-    for i in range(1, 7):
-        v = _first(rf"\bE{i}\s+({_NUMBER})", text)
-        out.append(names.format_real(float(v)) if v is not None else "0.0")
+    for i, (s, e) in enumerate(zip(start, target, strict=True), start=1):
+        value = (s + e) / 2 if s is not None and e is not None else (e if e is not None else s)
+        if value is not None:
+            out.append(f"E{i} {names.format_real(value)}")
     return out
 
 
@@ -381,7 +392,7 @@ def plan_via_points(program: Program, moves: Sequence[tuple[Motion, Sequence[flo
             fdat = None
         src_edits.append(Insertion(offset, text))
         axes = [f"{a} {t}" for a, t in zip(AXES, value_texts, strict=True)]
-        axes += [f"E{i} {t}" for i, t in enumerate(_external_axes(program, motion), start=1)]
+        axes += _external_axes(program, motion)
         dat_text.append(render("via_point.dat.j2", dat_source.newline, indent=dat_indent, name=name,
                                axes=axes, fdat=fdat, pdat=pdat))
         vias.append(PlannedVia(name, pdat["name"] if pdat else None, rounded, style, motion.line,

@@ -9,7 +9,17 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from krlopt.krl.model import DatFile, Declaration, Flag, InlineForm, Motion, Program, Routine, Span
+from krlopt.krl.model import (
+    DatFile,
+    Declaration,
+    Flag,
+    InlineForm,
+    Motion,
+    Program,
+    Routine,
+    Span,
+    StartInfo,
+)
 from krlopt.krl.source import decode_source
 
 _MOTION = re.compile(r"^[ \t]*(PTP|SPTP|LIN|SLIN|CIRC|SCIRC)[ \t]+(\w+|\{[^}]*\})(.*)$", re.IGNORECASE)
@@ -102,9 +112,13 @@ def _finish(routines: list[Routine], lines, p: dict) -> None:
             col = len(content) - len(content.lstrip())
             flag = Flag({}, Span(start + col, end, number, number, col + 1))
     routine = routines[-1]
+    # test programs are straight-line code: a move starts where the one before it ends
+    previous = routine.motions[-1] if routine.motions else None
+    start = (StartInfo(True, previous.target) if previous is not None
+             else StartInfo(False, reason="first motion of the routine"))
     routine.motions.append(Motion(p["kind"], p["target"], None, None, p["approx"], None, None, None,
                                   p["inline_form"], p["statement"], p["block"], routine.name, flag,
-                                  text=p["text"]))
+                                  start=start, text=p["text"]))
 
 
 def reparse(program: Program, src_bytes: bytes, dat_bytes: bytes) -> Program:

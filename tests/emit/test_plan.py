@@ -98,7 +98,9 @@ def test_thesis_via_point(reader, newline):
     assert edit.src_bytes.index(b"  ;ENDFOLD" + nl + b"  ;@krlopt") > 0
     assert [ln.rstrip(b"\r\n") for ln in dat_added] == [
         b"DECL E6AXIS XViaJustOptUp={A1 -25.0007,A2 -96.0711,A3 98.82,A4 10.27,A5 -47.7822,A6 -10.19,"
-        b"E1 1250.5,E2 0.0,E3 0.0,E4 0.0,E5 0.0,E6 0.0}",
+        # E1: start XP7 has 0, target XHOME 1250.5; a PTP move drives the external axis in step,
+        # so at half time the original move has it at the midpoint
+        b"E1 625.25,E2 0.0,E3 0.0,E4 0.0,E5 0.0,E6 0.0}",
         b'DECL FDAT FViaJustOptUp={TOOL_NO 2,BASE_NO 3,IPO_FRAME #TCP,POINT2[] " ",TQ_STATE FALSE}',
         b"DECL PDAT PPDAT8={VEL 100.000,ACC 100.000,APO_DIST 500.000,APO_MODE #CDIS,GEAR_JERK 100.000,"
         b"EXAX_IGN 0}"]
@@ -132,7 +134,7 @@ def test_idempotence_and_update(reader):
     a, b = edit.dat_bytes.splitlines(), upd.dat_bytes.splitlines()
     changed = [(x, y) for x, y in zip(a, b, strict=True) if x != y]
     assert len(changed) == 1 and changed[0][0].startswith(b"DECL E6AXIS XViaJustOptUp=")
-    assert list(dat_values(upd.dat_bytes, "XViaJustOptUp").values()) == list(new_via) + [1250.5] + [0.0] * 5
+    assert list(dat_values(upd.dat_bytes, "XViaJustOptUp").values()) == list(new_via) + [625.25] + [0.0] * 5
     assert upd.via_values == [new_via]
 
 
@@ -187,8 +189,8 @@ def test_plain_program_cp1252_no_final_newline(reader):
     assert assert_insert_only(prog.src.raw, edit.src_bytes) == [b"  PTP XViaJustOptUp C_DIS\r\n"]
     assert edit.src_bytes.endswith(b"\r\nEND") and "Grüße".encode("cp1252") in edit.src_bytes
     assert [ln.rstrip(b"\r\n") for ln in assert_insert_only(prog.dat.source.raw, edit.dat_bytes)] == [
-        b"DECL E6AXIS XViaJustOptUp={A1 -25.0007,A2 -96.0711,A3 98.82,A4 10.27,A5 -47.7822,A6 -10.19,"
-        b"E1 0.0,E2 0.0,E3 0.0,E4 0.0,E5 0.0,E6 0.0}"]
+        # the program's points give no external axes, so neither does the via (they keep their place)
+        b"DECL E6AXIS XViaJustOptUp={A1 -25.0007,A2 -96.0711,A3 98.82,A4 10.27,A5 -47.7822,A6 -10.19}"]
     assert edit.dat_bytes.endswith(b"}\r\nENDDAT")
 
 
