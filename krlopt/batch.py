@@ -178,6 +178,10 @@ def run_batch(paths, outdir, settings: Settings, config=None, n_jobs=None, sched
     if config is not None and not Path(config).is_file():
         raise OutputError(f"--config {config}: no such file")
     files = collect_inputs(paths, batch.warnings)
+    if report_path is not None and Path(report_path).resolve() in {f.path.resolve() for f in files}:
+        raise OutputError(f"--report {report_path} is an input file; refusing to overwrite it")
+    if out is not None and any(_inside(f.path.resolve(), out) for f in files):
+        raise OutputError(f"output folder {outdir} holds an input file; choose another -o")
     if not files:
         raise KrlError("no files found in " + ", ".join(map(str, paths)) + " (empty folder?)")
     jobs = program_jobs(files, paths, Path(config) if config else None)

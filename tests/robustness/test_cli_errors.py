@@ -12,6 +12,7 @@ import csv
 import io
 import json
 import os
+import shutil
 from pathlib import Path
 
 import pytest
@@ -19,7 +20,7 @@ from click.testing import CliRunner
 
 from krlopt.cli import cli
 from krlopt.krl import parse_program
-from tests.conftest import tree_hash
+from tests.conftest import SAMPLES, tree_hash
 
 from .programs import END, GOOD_DECLS, START, dat, point, src, write_program
 
@@ -361,3 +362,15 @@ def test_scan_lists_errors_data_only_and_symlinks(batch):
     table = CliRunner().invoke(cli, ["scan", str(inp)])
     assert "data only" in table.stdout and table.exit_code == 1
     assert tree_hash(inp) == before
+
+
+def test_report_onto_an_input_file_is_refused(tmp_path):
+    """Given a program file (not its folder), --report must still not overwrite its partner."""
+    work = tmp_path / "cell"
+    shutil.copytree(SAMPLES / "kleben_seitenwand", work)
+    before = tree_hash(work)
+    result = CliRunner().invoke(cli, ["optimize", str(work / "KlebenSeitenwand.src"), "--dry-run",
+                                      "--report", str(work / "KlebenSeitenwand.dat")])
+    assert result.exit_code == 2
+    assert "input file" in result.output
+    assert tree_hash(work) == before
