@@ -85,25 +85,42 @@ def axes_of(agg: Aggregate, name: str, where) -> np.ndarray:
 
 _ASSIGNMENT = re.compile(r"^\s*\$(TOOL|BASE|LOAD)\s*=\s*(TOOL|BASE|LOAD)_DATA\s*\[\s*(\d+)\s*\]",
                          re.IGNORECASE | re.MULTILINE)
+_VEL_AXIS = re.compile(r"^\s*\$VEL_AXIS\s*\[\s*([1-6])\s*\]\s*=\s*([-+]?\d+(?:\.\d*)?)\s*$",
+                       re.IGNORECASE | re.MULTILINE)
+
+
+def _code_before(program: Program, motion: Motion) -> str:
+    """The motion's routine up to the motion, comments stripped (hand-written settings in force)."""
+    if program.src is None:
+        return ""
+    routine = next((r for r in program.routines if r.name == motion.routine), None)
+    begin = routine.span.start if routine is not None else 0
+    lines = program.src.text[begin:motion.block.start].splitlines()
+    return "\n".join(line.split(";", 1)[0] for line in lines)
 
 
 def _assigned_frames(program: Program, motion: Motion) -> dict[str, int]:
     """``$TOOL = TOOL_DATA[n]`` (and BASE, LOAD) set earlier in the motion's routine.
 
     Hand-written code selects tool, base and load by assignment instead of an FDAT; the last
-    assignment before the motion (comments stripped) is the one in force.
+    assignment before the motion is the one in force.
     """
-    if program.src is None:
-        return {}
-    routine = next((r for r in program.routines if r.name == motion.routine), None)
-    begin = routine.span.start if routine is not None else 0
-    code = "\n".join(line.split(";", 1)[0] for line in
-                     program.src.text[begin:motion.block.start].splitlines())
     found: dict[str, int] = {}
-    for match in _ASSIGNMENT.finditer(code):
+    for match in _ASSIGNMENT.finditer(_code_before(program, motion)):
         if match.group(1).upper() == match.group(2).upper():
             found[match.group(1).upper()] = int(match.group(3))
     return found
+
+
+def assigned_vel_percent(program: Program, motion: Motion) -> float | None:
+    """VEL [%] that ``$VEL_AXIS[i] = v`` assignments before the motion leave in force: the
+    smallest over the axes (axes not assigned count 100 %), so the speed limits krlopt keeps
+    are never above the controller's; None when the routine assigns none."""
+    last: dict[str, float] = {}
+    for match in _VEL_AXIS.finditer(_code_before(program, motion)):
+        last[match.group(1)] = float(match.group(2))
+    values = [v for v in last.values() if v > 0]
+    return min([100.0, *values]) if values else None
 
 
 def motion_context(program: Program, motion: Motion, config: ControllerConfig | None) -> PointContext:

@@ -20,7 +20,7 @@ from threadpoolctl import threadpool_limits
 from .emit import existing_via, is_via, plan_via_points, via_values
 from .emit.plan import round_via
 from .errors import KrlError, LocatedError
-from .jointspace import resolve_move
+from .jointspace import assigned_vel_percent, resolve_move
 from .krl.config import load_config
 from .krl.parse import parse_program
 from .motion.duration import estimate_duration
@@ -141,7 +141,7 @@ def _optimise_move(program, job, motion, config, settings: Settings, record: Mov
     move = resolve_move(desc, program, motion, config, first=existing)
     start, end, ctx_end = move.start, move.end, move.context
     record.start, record.end = _axes_dict(start.axes), _axes_dict(end.axes)
-    vel = motion.vel_percent if motion.vel_percent else 100.0
+    vel = motion.vel_percent or assigned_vel_percent(program, motion) or 100.0
     flag_opts = motion.flag.options if motion.flag is not None else {}
     duration = float(flag_opts["duration"]) if "duration" in flag_opts else None
     if duration is None:

@@ -86,3 +86,17 @@ def test_estimated_duration_follows_vel_and_the_pdat_acc(tmp_path):
                                  acc_percent=40)
     assert moves[0]["duration_s"] == pytest.approx(expected, abs=1e-6)
     assert moves[0]["duration_s"] > 1.9  # half speed, 40 % acceleration: well above 1.2 s
+
+
+def test_vel_axis_assignments_of_hand_written_code_slow_the_move(tmp_path):
+    """$VEL_AXIS[i] = v before a hand-written PTP: the smallest value is the move's VEL."""
+    from krlopt.motion.duration import estimate_duration
+    from krlopt.robot.description import load_robot
+
+    body = "$VEL_AXIS[1] = 100\n$VEL_AXIS[2] = 40 ; slow\nPTP XLAST\n;@krlopt\nPTP XHOME\n"
+    code, moves = _run(_cell(tmp_path, body))
+    assert code == 0
+    expected = estimate_duration(load_robot(), [-53.8, -70.34, 98.82, -69.87, -58.7, 55.7],
+                                 [-7.61, -119.27, 88.49, 10.27, 32.41, -10.19], vel_percent=40)
+    assert moves[0]["duration_s"] == pytest.approx(expected, abs=1e-6)
+    assert moves[0]["speed_margin_min_deg_s"] >= 0
