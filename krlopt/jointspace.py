@@ -251,7 +251,8 @@ def resolve_move(desc: RobotDescription, program: Program, motion: Motion,
     When krlopt already put its via point before the motion, give that via motion as
     ``first``: the original move starts where the motion before the via point ends.
     """
-    start = resolve_start(desc, program, first or motion, config)
+    # a ;@krlopt start= flag names the move's start, also once krlopt's via point stands before it
+    start = resolve_start(desc, program, motion if motion.start.from_flag else (first or motion), config)
     end, ctx = resolve_end(desc, program, motion, config, near=start.axes)
     return JointMove(start, end, ctx)
 

@@ -100,3 +100,17 @@ def test_vel_axis_assignments_of_hand_written_code_slow_the_move(tmp_path):
                                  [-7.61, -119.27, 88.49, 10.27, 32.41, -10.19], vel_percent=40)
     assert moves[0]["duration_s"] == pytest.approx(expected, abs=1e-6)
     assert moves[0]["speed_margin_min_deg_s"] >= 0
+
+
+def test_start_flag_survives_a_second_run(tmp_path):
+    """With ;@krlopt start=, the via krlopt wrote is recognised on the next run (unchanged)."""
+    folder = _cell(tmp_path, "LOOP\n  ;@krlopt duration=1.2 start=XLAST\n  PTP XHOME\n  PTP XLAST\nENDLOOP\n")
+    out, again = tmp_path / "out", tmp_path / "again"
+    first = CliRunner().invoke(cli, ["optimize", str(folder), "-o", str(out), "--format", "json"])
+    assert first.exit_code == 0, first.output
+    second = CliRunner().invoke(cli, ["optimize", str(out), "-o", str(again), "--format", "json"])
+    assert second.exit_code == 0, second.output
+    (move,) = json.loads(second.stdout)["moves"]
+    assert move["status"] == "unchanged" and "already written" in move["reason"]
+    assert move["energy_initial_j"] == json.loads(first.stdout)["moves"][0]["energy_initial_j"]
+    assert (out / "Cell.src").read_bytes() == (again / "Cell.src").read_bytes()
