@@ -10,6 +10,17 @@ from pathlib import Path
 from krlopt.errors import OutputError
 
 
+def _mode_for(path: Path) -> int:
+    """The mode a new file gets: the replaced file's, else 0666 less the umask (mkstemp's
+    temp files are 0600, which would lock other users out of the programs)."""
+    try:
+        return path.stat().st_mode & 0o7777
+    except OSError:
+        umask = os.umask(0)
+        os.umask(umask)
+        return 0o666 & ~umask
+
+
 def write_atomic(path: Path | str, data: bytes) -> None:
     """Write ``data`` to ``path`` through a temp file in the same folder, fsync, ``os.replace``.
 
@@ -27,6 +38,7 @@ def write_atomic(path: Path | str, data: bytes) -> None:
             fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
+        os.chmod(tmp, _mode_for(path))
         os.replace(tmp, path)
     except BaseException as exc:
         try:

@@ -127,3 +127,22 @@ def test_format_real_is_the_float32_value(value):
 def test_format_real_examples():
     assert [names.format_real(v) for v in (-25.0007, -96.0711, 5, -0.0, 1e-14)] == [
         "-25.0007", "-96.0711", "5.0", "0.0", "0.0"]
+
+
+def test_written_files_get_ordinary_permissions(tmp_path):
+    """Not mkstemp's 0600: a new file gets 0666 less the umask, a replaced one keeps its mode."""
+    import os
+    import stat
+
+    from krlopt.emit.write import write_atomic
+
+    umask = os.umask(0o022)
+    try:
+        write_atomic(tmp_path / "new.src", b"DEF new( )\nEND\n")
+        assert stat.S_IMODE((tmp_path / "new.src").stat().st_mode) == 0o644
+        (tmp_path / "old.src").write_bytes(b"x")
+        os.chmod(tmp_path / "old.src", 0o640)
+        write_atomic(tmp_path / "old.src", b"y")
+        assert stat.S_IMODE((tmp_path / "old.src").stat().st_mode) == 0o640
+    finally:
+        os.umask(umask)
