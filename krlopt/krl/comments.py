@@ -23,6 +23,8 @@ _INLINE = re.compile(r";[ \t]*FOLD[ \t]+(.*?);?[ \t]*%\{(\w+)\}(.*)$", re.I)
 _MOTION_TITLE = re.compile(r"(?:S?PTP|S?LIN|S?CIRC)(?:_REL)?\b", re.I)
 
 FLAG_KEYS = {"duration", "start", "max_deviation", "skip"}
+# plausible ranges of the numeric flag values: a PTP move of a few ms or of hours is a typo
+FLAG_RANGES = {"duration": (0.05, 600.0, "seconds"), "max_deviation": (0.1, 10000.0, "mm")}
 
 
 class LineTable:
@@ -98,15 +100,17 @@ def parse_flag(body: str, span: Span, path) -> Flag:
         if key not in FLAG_KEYS:
             raise KrlDataError(f"unknown ;@krlopt key {key!r} (known: {', '.join(sorted(FLAG_KEYS))})",
                                path=path, line=span.line, column=1)
-        if key in ("duration", "max_deviation"):
+        if key in options:
+            raise KrlDataError(f";@krlopt {key} given twice: keep one", path=path, line=span.line, column=1)
+        if key in FLAG_RANGES:
+            low, high, unit = FLAG_RANGES[key]
             try:
                 number = float(value)
             except ValueError:
                 number = float("nan")
-            if not sep or not number > 0 or number == float("inf"):
-                unit = "seconds" if key == "duration" else "mm"
-                raise KrlDataError(f";@krlopt {key} must be a number > 0 ({unit}), got {value!r}",
-                                   path=path, line=span.line, column=1)
+            if not sep or not low <= number <= high:
+                raise KrlDataError(f";@krlopt {key} must be a number from {low:g} to {high:g} ({unit}), "
+                                   f"got {value!r}", path=path, line=span.line, column=1)
         elif key == "start":
             if not re.fullmatch(r"[$A-Za-z_][\w$]*", value):
                 raise KrlDataError(f";@krlopt start must name a point, got {value!r}",

@@ -154,3 +154,20 @@ def _write_src(tmp_path):
     path = tmp_path / "main.src"
     path.write_text("DEF main( )\nPTP XHOME\nEND\n")
     return path
+
+
+@pytest.mark.parametrize("words, message", [
+    ("duration=0.001", "duration must be a number from 0.05 to 600"),
+    ("duration=1e9", "duration must be a number from 0.05 to 600"),
+    ("max_deviation=nan", "max_deviation must be a number"),
+    ("duration=1.2 duration=2", "duration given twice"),
+])
+def test_implausible_or_repeated_flag_values_are_located_errors(tmp_path, words, message):
+    from krlopt.errors import KrlDataError
+    from krlopt.krl.parse import parse_src
+
+    src = tmp_path / "F.src"
+    src.write_text(f"DEF F( )\n  PTP XA\n  ;@krlopt {words}\n  PTP XB\nEND\n", encoding="ascii")
+    with pytest.raises(KrlDataError) as info:
+        parse_src(src)
+    assert message in str(info.value) and info.value.line == 3

@@ -75,7 +75,7 @@ EXPECTED = {
     "Unreach": ("Unreach.dat", 3, 1, ["out of reach"]),
     "NoTool": ("NoTool.dat", 3, 1, ["TOOL_DATA[3]", "give --config"]),
     "BadKey": ("BadKey.src", 3, 1, ["unknown ;@krlopt key 'durtion'"]),
-    "BadVal": ("BadVal.src", 3, 1, ["duration must be a number > 0"]),
+    "BadVal": ("BadVal.src", 3, 1, ["duration must be a number from"]),
 }
 
 
