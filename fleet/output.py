@@ -3,13 +3,11 @@
 from __future__ import annotations
 
 import math
-import os
-import tempfile
 from pathlib import Path
 
 import pandas as pd
 
-from krlopt.errors import OutputError
+from krlopt.emit.write import write_atomic
 
 from .compute import FleetResult
 
@@ -83,30 +81,8 @@ def format_table(result: FleetResult, top: int | None = None) -> str:
     return "\n".join([fmt(head), rule, *map(fmt, body), rule, fmt(total)]) + "\n"
 
 
-def write_atomic(path: Path | str, write) -> None:
-    """Call ``write(tmp_path)`` for a temporary file beside ``path``, then replace ``path`` with it."""
-    path = Path(path)
-    folder = path.parent if str(path.parent) else Path(".")
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
-    except OSError as exc:
-        raise OutputError(f"{path}: cannot write: {exc.strerror or exc}") from None
-    os.close(fd)
-    try:
-        write(Path(tmp))
-        os.replace(tmp, path)
-    except OSError as exc:
-        raise OutputError(f"{path}: cannot write: {exc.strerror or exc}") from None
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-
-
 def write_csv(result: FleetResult, path: Path | str) -> None:
     """The per-robot/program CSV (``,`` separated, UTF-8, empty cells for unmatched results)."""
     frame = result.rows.drop(columns=["line"])
-
-    def write(tmp: Path) -> None:
-        frame.to_csv(tmp, index=False, na_rep="", lineterminator="\n", encoding="utf-8")
-
-    write_atomic(path, write)
+    text = frame.to_csv(index=False, na_rep="", lineterminator="\n")
+    write_atomic(Path(path), text.encode("utf-8"))

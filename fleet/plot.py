@@ -7,8 +7,10 @@ from pathlib import Path
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from krlopt.report.png import save_png
+
 from .compute import FleetResult
-from .output import top_rows, write_atomic
+from .output import top_rows
 
 DEFAULT_TOP = 15
 
@@ -36,5 +38,5 @@ def plot_savings(result: FleetResult, path: Path | str, top: int | None = None) 
     ax.set_xlabel("saving [kWh/year]")
     ax.set_title(f"Largest savings (fleet total {total:,.1f} kWh/year)", fontsize=10)
     ax.grid(axis="x", alpha=0.3)
-    write_atomic(path, lambda tmp: fig.savefig(tmp, format="png", dpi=100))
+    save_png(fig, path, dpi=100)
     return len(rows)

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import OutputError
+from ..report.png import save_png
 from .compare import Comparison
 from .measure import Measurement
 
@@ -45,8 +45,6 @@ def plot_measurement(measurement: Measurement, path: str | Path,
         ax.legend(loc="best", fontsize=8)
     fig.tight_layout()
     try:
-        fig.savefig(path, dpi=110)
-    except OSError as exc:
-        raise OutputError(f"cannot write plot {path}: {exc.strerror or exc}") from None
+        save_png(fig, path, dpi=110)
     finally:
         plt.close(fig)

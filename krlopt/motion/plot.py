@@ -9,6 +9,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+from ..report.png import save_png  # noqa: E402
 from .simulate import Simulation  # noqa: E402
 
 
@@ -38,7 +39,6 @@ def plot_simulation(path: str | Path, sim: Simulation, other: Simulation | None 
     for ax in (ax_q, ax_v, ax_p):
         ax.grid(True, linewidth=0.3)
     fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, format="png", dpi=100)
+    path = save_png(fig, path, dpi=100)
     plt.close(fig)
     return path

@@ -124,7 +124,9 @@ def test_csv_output_and_plot(tmp_path, thesis):
 
 def test_unwritable_output_is_error_not_traceback(tmp_path, thesis):
     inv, rep = thesis
-    result = _run(inv, "--savings", rep, "-o", tmp_path / "no" / "such" / "dir" / "f.csv")
+    blocker = tmp_path / "a-file"
+    blocker.write_text("not a folder")
+    result = _run(inv, "--savings", rep, "-o", blocker / "f.csv")  # below a file: cannot be made
     assert result.exit_code == 2 and result.stderr.startswith("Error:")
 
 
