@@ -106,3 +106,10 @@ def dynamics_options(energy_help: str = "Energy model."):
         return func
 
     return decorate
+
+
+def finite(ctx, param, value):
+    """click callback: reject NaN and inf (click's FloatRange lets NaN through)."""
+    if value is not None and not math.isfinite(value):
+        raise click.BadParameter(f"must be a finite number, got {value}")
+    return value

@@ -5,7 +5,7 @@ from __future__ import annotations
 import click
 
 from ..errors import KrlError
-from ._common import axes_from_option, format_option, json_dumps
+from ._common import axes_from_option, finite, format_option, json_dumps
 
 
 class _Failure(click.ClickException):
@@ -46,7 +46,8 @@ class _Failure(click.ClickException):
 @click.option("--via", default=None, metavar="AXIS",
               help="With --compare: simulate through this via point (KRL axis aggregate) at half "
                    "the move time [default: the midpoint, i.e. the plain PTP move].")
-@click.option("--duration", type=click.FloatRange(min=0, min_open=True), default=None, metavar="S",
+@click.option("--duration", type=click.FloatRange(min=0.05, max=600), default=None, metavar="S",
+              callback=finite,
               help="With --compare: simulated duration, and the move matched is the one whose "
                    "duration is closest [default: the move whose start/end angles are closest, "
                    "simulated with its measured duration].")

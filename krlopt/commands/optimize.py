@@ -9,7 +9,8 @@ import click
 from ..batch import run_batch
 from ..pipeline import Settings
 from ..report.moves import batch_document, moves_table
-from ._common import dynamics_options, json_dumps
+from ..robot.description import load_robot
+from ._common import dynamics_options, finite, json_dumps
 
 
 @click.command("optimize")
@@ -22,7 +23,8 @@ from ._common import dynamics_options, json_dumps
 @dynamics_options("Energy model the optimiser minimises.")
 @click.option("--config", "config_path", type=click.Path(path_type=Path), default=None,
               help="$config.dat with TOOL_DATA/BASE_DATA/LOAD_DATA [default: found in the backup tree].")
-@click.option("--max-deviation", type=click.FloatRange(min=0, min_open=True), default=None, metavar="MM",
+@click.option("--max-deviation", type=click.FloatRange(min=0, max=1e4, min_open=True), default=None,
+              metavar="MM", callback=finite,
               help="Reject via points whose TCP path deviates more than MM from the original path.")
 @click.option("--adjust", type=click.Choice(["thesis"]), default=None,
               help="Set axes 4-6 of each optimum to its mean with the midpoint (the thesis' eq. 5.13), "
@@ -48,6 +50,10 @@ def command(paths, outdir, all_ptp, robot, inertia, model, energy_model, config_
     """
     if outdir is None and not dry_run:
         raise click.UsageError("give -o OUTDIR (or --dry-run to only compute and report)")
+    if model == "thesis2023" and not dry_run:
+        raise click.UsageError("--model thesis2023 reproduces the thesis' flawed model (gravity acts "
+                               "upward): use it with --dry-run only, never to write programs")
+    load_robot(robot)  # a bad --robot is a usage error before any file is read
     settings = Settings(robot=robot, inertia=inertia, model=model, energy_model=energy_model,
                         all_ptp=all_ptp, dry_run=dry_run, update=update,
                         compensation=not no_compensation, max_deviation_mm=max_deviation,

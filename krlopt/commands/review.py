@@ -33,6 +33,9 @@ def command(orig: Path, out: Path, page: Path, robot, inertia, model, energy_mod
     for root, name in ((orig, "ORIGDIR"), (out, "OUTDIR")):
         if not root.is_dir():
             raise click.UsageError(f"{name} {root}: no such folder")
+        if page.resolve().is_relative_to(root.resolve()):
+            raise click.UsageError(f"-o {page} is inside {name} {root}: write the page outside both "
+                                   "folders (it would change the programs under review)")
     settings = Settings(robot=robot, inertia=inertia, model=model, energy_model=energy_model,
                         compensation=not no_compensation)
     data = collect_review(orig, out, settings)

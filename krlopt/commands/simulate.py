@@ -7,7 +7,14 @@ import numpy as np
 
 from ..errors import KrlError
 from ..krl.model import Frame, Load
-from ._common import axes_from_option, dynamics_options, format_option, json_dumps, parse_aggregate_option
+from ._common import (
+    axes_from_option,
+    dynamics_options,
+    finite,
+    format_option,
+    json_dumps,
+    parse_aggregate_option,
+)
 
 
 def _frame(agg, option: str) -> Frame:
@@ -74,8 +81,10 @@ def _table(summary: dict) -> str:
 @click.option("--start", "start_text", required=True, help="Start axes {A1 ..,...,A6 ..} [deg].")
 @click.option("--end", "end_text", required=True, help="End axes {A1 ..,...,A6 ..} [deg].")
 @click.option("--via", "via_text", default=None, help="Via axes at half the move time (default: midpoint).")
-@click.option("--duration", type=float, default=None, help="Move time [s] (default: estimated).")
-@click.option("--step", type=float, default=0.004, show_default=True, help="Sample step [s].")
+@click.option("--duration", type=click.FloatRange(0.05, 600), default=None, callback=finite,
+              help="Move time [s] (default: estimated).")
+@click.option("--step", type=click.FloatRange(1e-4, 0.1), default=0.004, show_default=True, callback=finite,
+              help="Sample step [s].")
 @dynamics_options()
 @click.option("--payload", default=None, help="Load {M ..,CM {X ..,...,C ..},J {X ..,Y ..,Z ..}}.")
 @click.option("--tool", "tool_text", default=None, help="Tool frame {X ..,...,C ..} for the TCP deviation.")
@@ -83,6 +92,7 @@ def _table(summary: dict) -> str:
               show_default=True, help="VEL [%] of the move: scales the speed limits.")
 @click.option("--optimize", "do_optimize", is_flag=True, help="Also optimise the via point.")
 @click.option("--max-deviation", "max_deviation_mm", type=click.FloatRange(0, min_open=True), default=None,
+              callback=finite,
               help="With --optimize: largest TCP distance [mm] to the original path.")
 @click.option("--adjust", type=click.Choice(["thesis"]), default=None,
               help="With --optimize: set axes 4-6 to the mean of optimum and midpoint (the thesis' "

@@ -374,3 +374,29 @@ def test_report_onto_an_input_file_is_refused(tmp_path):
     assert result.exit_code == 2
     assert "input file" in result.output
     assert tree_hash(work) == before
+
+
+def test_guards_of_the_command_line(tmp_path):
+    """Refused up front, exit 2, nothing written: NaN limits, an unknown robot, writing programs
+    with the thesis' validation-only model, a review page inside the folders under review."""
+    work = tmp_path / "cell"
+    shutil.copytree(SAMPLES / "kleben_seitenwand", work)
+    before = tree_hash(work)
+    runner = CliRunner()
+    cases = [
+        (["optimize", str(work), "-o", str(tmp_path / "o1"), "--max-deviation", "nan"], "finite"),
+        (["optimize", str(work), "-o", str(tmp_path / "o2"), "--robot", "foo"], "unknown robot"),
+        (["optimize", str(work), "-o", str(tmp_path / "o3"), "--model", "thesis2023"], "--dry-run"),
+    ]
+    for args, words in cases:
+        result = runner.invoke(cli, args)
+        assert result.exit_code == 2 and words in result.output, (args, result.output)
+        assert not (tmp_path / args[3].rsplit("/", 1)[-1]).exists()
+    out = tmp_path / "out"
+    assert runner.invoke(cli, ["optimize", str(work), "-o", str(out)]).exit_code == 0
+    for page in (work / "review.html", out / "KlebenSeitenwand.src"):
+        snapshot = tree_hash(out)
+        result = runner.invoke(cli, ["review", str(work), str(out), "-o", str(page)])
+        assert result.exit_code == 2 and "outside both" in result.output
+        assert tree_hash(out) == snapshot
+    assert tree_hash(work) == before
