@@ -9,7 +9,10 @@ import numpy as np
 from .emit.plan import round_via
 from .errors import KrlError
 from .motion.simulate import simulate
-from .motion.trajectory import midpoint
+from .motion.trajectory import midpoint, trajectory
+
+FINE_STEPS = 2000  # limits between the samples are checked on this many steps of the move
+FINE_TOLERANCE = 1e-5  # relative: 10 ppm of a limit, far below how the controller's own planner differs
 
 
 def unsafe_result(desc, result, via, max_dev) -> str | None:
@@ -31,22 +34,33 @@ def unsafe_result(desc, result, via, max_dev) -> str | None:
 
 
 def limit_breach(desc, sim, reference=None, max_dev: float | None = None) -> str | None:
-    """Why the simulated move ``sim`` must not run (None when it is safe), checked at every
-    sample: finite numbers, axis ranges, speed <= limit x VEL %, |torque| <= limit, |acc| <=
-    limit (when the robot has them), TCP distance to ``reference`` (the original path) <= max_dev."""
+    """Why the simulated move ``sim`` must not run (None when it is safe): finite numbers, axis
+    ranges, speed <= limit x VEL %, |torque| <= limit, |acc| <= limit (when the robot has them),
+    TCP distance to ``reference`` (the original path) <= max_dev. At the samples the limits hold
+    exactly; between them (where no sample sees a polynomial's peak) within FINE_TOLERANCE."""
     arrays = (sim.q, sim.qd, sim.qdd, sim.tau, sim.power)
     if not all(np.all(np.isfinite(a)) for a in arrays):
         return "the path through the via point has non-finite values"
-    checks = [("axis range", np.maximum(desc.axis_min_deg - sim.q, sim.q - desc.axis_max_deg), "deg"),
-              ("speed limit", np.abs(sim.qd) - sim.speed_limit_deg_s, "deg/s"),
-              ("torque limit", np.abs(sim.tau) - np.asarray(desc.torque_nm, dtype=float), "Nm")]
+    # angles, speeds and accelerations also between the samples (a grid of 2000 steps), where
+    # a polynomial's peak can lie; torques at the samples the dynamics were computed on
+    fine = trajectory(sim.start_deg, sim.end_deg, sim.via_deg, sim.duration_s,
+                      step=sim.duration_s / FINE_STEPS)
+    slack = 1.0 + FINE_TOLERANCE
+    checks = [("axis range", sim.t, np.maximum(desc.axis_min_deg - sim.q, sim.q - desc.axis_max_deg), "deg"),
+              ("speed limit", sim.t, np.abs(sim.qd) - sim.speed_limit_deg_s, "deg/s"),
+              ("torque limit", sim.t, np.abs(sim.tau) - np.asarray(desc.torque_nm, dtype=float), "Nm"),
+              ("axis range", fine.t, np.maximum(desc.axis_min_deg - fine.q, fine.q - desc.axis_max_deg)
+               - FINE_TOLERANCE * (desc.axis_max_deg - desc.axis_min_deg), "deg"),
+              ("speed limit", fine.t, np.abs(fine.qd) - slack * sim.speed_limit_deg_s, "deg/s")]
     if desc.acceleration_deg_s2 is not None:
-        checks.append(("acceleration limit", np.abs(sim.qdd) - desc.acceleration_deg_s2, "deg/s^2"))
-    for what, excess, unit in checks:
+        checks += [("acceleration limit", sim.t, np.abs(sim.qdd) - desc.acceleration_deg_s2, "deg/s^2"),
+                   ("acceleration limit", fine.t, np.abs(fine.qdd) - slack * desc.acceleration_deg_s2,
+                    "deg/s^2")]
+    for what, times, excess, unit in checks:
         if excess.max() > 0.0:
             k, i = np.unravel_index(int(np.argmax(excess)), excess.shape)
             return (f"the path through the via point breaks the {what} of A{i + 1} by "
-                    f"{excess[k, i]:.3g} {unit} at t = {sim.t[k]:.3f} s")
+                    f"{excess[k, i]:.3g} {unit} at t = {times[k]:.3f} s")
     if max_dev is not None and reference is not None:
         desc_dev = float(np.linalg.norm(sim.tcp_mm(desc) - reference.tcp_mm(desc), axis=1).max())
         if not desc_dev <= max_dev:

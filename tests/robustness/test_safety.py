@@ -142,3 +142,21 @@ def test_max_deviation_holds_for_the_written_via(tmp_path, max_dev, dyn):
     dev = np.linalg.norm(tcp_positions(desc, sim.q) - tcp_positions(desc, ref.q), axis=1).max()
     assert dev <= max_dev
     assert (np.abs(sim.qd) <= desc.speed_deg_s).all() and (np.abs(sim.tau) <= desc.torque_nm).all()
+
+
+def test_speed_peak_between_samples_is_caught(dyn):
+    """A polynomial's speed peak can fall between the samples; the safety check looks there too."""
+    from krlopt.motion.trajectory import trajectory
+
+    start = [-53.8, -70.34, 98.82, -69.87, -58.7, 55.7]
+    end = [-7.61, -119.27, 88.49, 10.27, 32.41, -10.19]
+    via = [-30.0, -96.0, 98.0, -20.0, -10.0, 20.0]
+    coarse = simulate(dyn, start, end, via, 1.2, step=0.15)  # 9 samples: peaks fall between them
+    fine = np.abs(trajectory(start, end, via, 1.2, step=1.2 / 5000).qd).max(axis=0)
+    sampled = np.abs(coarse.qd).max(axis=0)
+    axis = int(np.argmax(fine / sampled))
+    assert fine[axis] > sampled[axis] * 1.001
+    limits = np.full(6, 1e4)
+    limits[axis] = 0.5 * (fine[axis] + sampled[axis])  # above every sample, below the true peak
+    problem = safety.limit_breach(load_robot(), dataclasses.replace(coarse, speed_limit_deg_s=limits))
+    assert problem is not None and "speed limit" in problem and f"A{axis + 1}" in problem
