@@ -74,6 +74,7 @@ def command(paths, outdir, all_ptp, robot, inertia, model, energy_model, config_
             f"{s['moves']} move(s): {s['optimized']} optimized, {s['unchanged']} unchanged, "
             f"{s['skipped']} skipped, {s['failed']} failed; saving {s['saving_j']:.1f} J "
             f"({s['saving_pct']:.1f} %) in {s['files']} file(s)"
+            + (f", {s['files_failed']} file(s) failed" if s["files_failed"] else "")
         )
     for error in batch.errors:
         click.echo(f"Error: {error}", err=True)

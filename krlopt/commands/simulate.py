@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import warnings
+
 import click
 import numpy as np
 
 from ..errors import KrlError
 from ..krl.model import Frame, Load
+from ..robot.payload import DefaultLoadWarning
 from ._common import (
     axes_from_option,
     dynamics_options,
@@ -122,8 +125,12 @@ def command(start_text, end_text, via_text, duration, step, robot, inertia, mode
     if not step > 0:
         raise click.BadParameter("must be positive", param_hint="--step")
     try:
-        dyn = build_dynamics(robot, inertia=inertia, payload=load, compensation=not no_compensation,
-                             model=model)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", DefaultLoadWarning)
+            dyn = build_dynamics(robot, inertia=inertia, payload=load, compensation=not no_compensation,
+                                 model=model)
+        for warning in caught:
+            click.echo(f"Warning: {warning.message}", err=True)
         for what, axes in (("--start", start), ("--end", end), ("--via", via)):
             if axes is not None:
                 dyn.desc.check_axes(axes, what)

@@ -42,7 +42,9 @@ def _at_cut_end(text: str, line: int) -> bool:
 
 
 def _missing_end(text: str, what: str) -> str:
-    """What the end of a text lacks: END for an open DEF, ENDDAT for DEFDAT."""
+    """What the end of a text lacks: END for an open DEF, ENDDAT for DEFDAT, a closing brace."""
+    if what == "value":
+        return "an aggregate's closing '}' (or a value) is missing"
     if "data" in what:
         return "ENDDAT missing (truncated file?)"
     return "END of a DEF, or ENDIF/ENDFOR/... of a block, missing (truncated file?)"
@@ -64,7 +66,7 @@ def syntax_error(exc: UnexpectedInput, text: str, source, what: str = "KRL") -> 
         message = f"unexpected {shown} in {what}" + (f" (expected {', '.join(expected)})" if expected else "")
     else:
         message = f"syntax error in {what}"
-    if "end of" not in message and _at_cut_end(text, line):
+    if "end of" not in message and _at_cut_end(text, line) and "\n" in text:
         message += ": the file ends in this line without a newline (truncated? copy it again)"
     return KrlSyntaxError(message, path=source, line=line, column=column,
                           context=caret_context(text, line, column))

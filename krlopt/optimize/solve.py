@@ -72,6 +72,9 @@ class _Deviation:
         return float(self.distances(via).max())
 
 
+UNITS = {"speed_deg_s": "deg/s", "acc_deg_s2": "deg/s^2", "torque_nm": "Nm"}
+
+
 def _thesis_adjust(via, mid):
     """The thesis' eq. 5.13: axes 4-6 to the mean of the optimum and the midpoint."""
     out = np.array(via, dtype=float)
@@ -147,7 +150,10 @@ def optimize_via(
 
     if prob.linear_infeasible or not prob.feasible(np.clip(mid, prob.lower, prob.upper)):
         m = prob.margins(mid)
-        return finish(Status.INFEASIBLE_START, f"the original path breaks a limit: margins {m}", mid)
+        broken = ", ".join(f"{name.split('_')[0]} by {-value:.3g} {UNITS[name]}" for name, value in m.items()
+                           if value is not None and value < 0)
+        return finish(Status.INFEASIBLE_START, f"the original path already breaks a limit ({broken}): "
+                      "check the move's duration= and VEL", mid)
 
     if energy_model != "regen" and e0 <= 0.0:  # dc-bus and per-axis energies are never negative
         return finish(Status.NO_IMPROVEMENT, "the original path needs no energy", mid)
