@@ -29,7 +29,7 @@ def corpus_run(corpus_dir, tmp_path_factory):
     before = tree_hash(corpus_dir)
     result = CliRunner().invoke(cli, ["optimize", str(corpus_dir), "-o", str(out), "--all-ptp",
                                       "--format", "json", "--no-progress", "--jobs", "2"])
-    assert result.exit_code in (0, 1), result.output
+    assert result.exit_code == 0, result.output
     assert tree_hash(corpus_dir) == before
     return out, json.loads(result.stdout)
 
@@ -71,5 +71,5 @@ def test_second_run_changes_no_byte(corpus_run, tmp_path):
     again = tmp_path / "again"
     result = CliRunner().invoke(cli, ["optimize", str(out), "-o", str(again), "--all-ptp",
                                       "--format", "json", "--no-progress", "--jobs", "2"])
-    assert result.exit_code in (0, 1), result.output
+    assert result.exit_code == 0, result.output
     assert tree_hash(again) == tree_hash(out)

@@ -102,7 +102,7 @@ def test_scan_shows_the_via_point(thesis_run):
 def test_dry_run_writes_no_programs(tmp_path):
     report = tmp_path / "p.csv"
     result = _optimize([SAMPLES, "--all-ptp", "--dry-run", "--report", report, "--jobs", "1"])
-    assert result.exit_code in (0, 1), result.output
+    assert result.exit_code == 0, result.output
     assert report.is_file()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["p.csv"]
 
@@ -133,7 +133,7 @@ def test_jobs_do_not_change_the_output(tmp_path):
     for jobs in ("1", "2"):
         out = tmp_path / f"out{jobs}"
         result = _optimize([SAMPLES, "-o", out, "--jobs", jobs, "--format", "json", "--no-progress"])
-        assert result.exit_code in (0, 1), result.output
+        assert result.exit_code == 0, result.output
         doc = json.loads(result.stdout)
         for m in doc["moves"]:
             m.pop("optimizer", None)
@@ -159,8 +159,8 @@ def test_all_ptp_second_run_changes_no_byte(tmp_path):
     """Potential runs too: krlopt's own via points are not moves of their own."""
     first, second = tmp_path / "first", tmp_path / "second"
     result = _optimize([SAMPLES / "palettieren", "-o", first, "--all-ptp", "--jobs", "1"])
-    assert result.exit_code in (0, 1), result.output
+    assert result.exit_code == 0, result.output
     result = _optimize([first, "-o", second, "--all-ptp", "--jobs", "1", "--format", "json"])
-    assert result.exit_code in (0, 1), result.output
+    assert result.exit_code == 0, result.output
     assert tree_hash(first) == tree_hash(second)
     assert not [m for m in json.loads(result.stdout)["moves"] if m["status"] == "optimized"]

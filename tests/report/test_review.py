@@ -401,7 +401,7 @@ def test_review_recognises_vias_of_an_all_ptp_run(tmp_path):
     runner = CliRunner()
     done = runner.invoke(cli, ["optimize", str(SAMPLES / "palettieren"), "-o", str(out), "--all-ptp",
                                "--format", "json", "--no-progress"])
-    assert done.exit_code in (0, 1), done.output
+    assert done.exit_code == 0, done.output
     optimized = [m for m in json.loads(done.stdout)["moves"] if m["status"] == "optimized"]
     result = runner.invoke(cli, ["review", str(SAMPLES / "palettieren"), str(out), "-o", str(page)])
     assert result.exit_code == 0, result.output
