@@ -14,26 +14,21 @@ import click
 
 from . import __version__
 from .commands import diff, fk_ik, fleet, measure, optimize, review, scan, simulate
+from .commands._common import CommandError
 from .errors import KrlError
 
 EXIT_OK, EXIT_PARTIAL, EXIT_USAGE = 0, 1, 2
 
 
-class KrlErrorEdge(click.ClickException):
-    """A krlopt error reaching the command line: one ``Error: ...`` line, exit code 2."""
-
-    exit_code = 2
-
-
 class KrlGroup(click.Group):
-    """The command group; turns :class:`KrlError` into :class:`KrlErrorEdge` for every command,
+    """The command group; turns :class:`KrlError` into :class:`CommandError` for every command,
     so tests through ``CliRunner`` see exactly what a user sees."""
 
     def invoke(self, ctx: click.Context):
         try:
             return super().invoke(ctx)
         except KrlError as exc:
-            raise KrlErrorEdge(str(exc)) from None
+            raise CommandError(str(exc)) from None
 
 
 @click.group(cls=KrlGroup, context_settings={"help_option_names": ["-h", "--help"]})

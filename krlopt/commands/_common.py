@@ -4,13 +4,19 @@ from __future__ import annotations
 
 import json
 import math
-from functools import wraps
 
 import click
 
 from ..errors import KrlError
 
 AXIS_KEYS = ("A1", "A2", "A3", "A4", "A5", "A6")
+
+
+class CommandError(click.ClickException):
+    """One ``Error: ...`` line on stderr, exit 2: bad input, or nothing could be done."""
+
+    exit_code = 2
+
 POSE_KEYS = ("X", "Y", "Z", "A", "B", "C")
 
 
@@ -51,19 +57,6 @@ def _finite(obj):
     if hasattr(obj, "tolist"):
         return _finite(obj.tolist())
     return obj
-
-
-def krl_errors_as_usage(func):
-    """Turn a KrlError raised by a single-input command into ``Error: ...`` exit 2."""
-
-    @wraps(func)
-    def wrapper(*args, **kwargs):
-        try:
-            return func(*args, **kwargs)
-        except KrlError as exc:
-            raise click.UsageError(str(exc)) from None
-
-    return wrapper
 
 
 format_option = click.option(

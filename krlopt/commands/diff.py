@@ -7,7 +7,6 @@ from pathlib import Path
 import click
 
 from ..report.diff import tree_diff
-from ._common import krl_errors_as_usage
 
 
 @click.command("diff")
@@ -15,7 +14,6 @@ from ._common import krl_errors_as_usage
 @click.argument("out", type=click.Path(exists=True, path_type=Path))
 @click.option("-U", "--context", default=3, show_default=True, help="Lines of context.")
 @click.option("--stat", is_flag=True, help="Only a summary line per changed file.")
-@krl_errors_as_usage
 def command(orig: Path, out: Path, context: int, stat: bool) -> None:
     """Unified diff of every changed file between ORIG and OUT (exit 0 also when they differ).
 

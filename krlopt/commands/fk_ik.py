@@ -3,31 +3,19 @@
 from __future__ import annotations
 
 import math
-from functools import wraps
 
 import click
 import numpy as np
 
-from ..errors import KrlError
 from ..krl.model import Frame
-from ._common import POSE_KEYS, axes_from_option, format_option, json_dumps, parse_aggregate_option
-
-
-class _DomainError(click.ClickException):
-    """A krlopt error (unreachable, out of range, bad robot file): one ``Error:`` line, exit 2."""
-
-    exit_code = 2
-
-
-def _domain_errors(func):
-    @wraps(func)
-    def wrapper(*args, **kwargs):
-        try:
-            return func(*args, **kwargs)
-        except KrlError as exc:
-            raise _DomainError(str(exc)) from None
-
-    return wrapper
+from ._common import (
+    POSE_KEYS,
+    CommandError,
+    axes_from_option,
+    format_option,
+    json_dumps,
+    parse_aggregate_option,
+)
 
 
 def _frame_option(text: str | None, option: str) -> Frame | None:
@@ -84,7 +72,6 @@ _ROBOT = click.option("--robot", default=None, help="Built-in robot name or a ro
 @_BASE
 @_ROBOT
 @format_option
-@_domain_errors
 def fk_command(axis, tool_text, base_text, robot, fmt) -> None:
     """Pose of the flange (or the TCP with --tool, in BASE with --base) for axis values AXIS.
 
@@ -115,7 +102,6 @@ def fk_command(axis, tool_text, base_text, robot, fmt) -> None:
 @_ROBOT
 @click.option("--near", "near_text", default=None, help="Axes {A1 ..,...} to be near when POSE has no S/T.")
 @format_option
-@_domain_errors
 def ik_command(pose, tool_text, base_text, robot, near_text, fmt) -> None:
     """Axis values a1..a6 [deg] for a pose POSE "{X ..,Y ..,Z ..,A ..,B ..,C ..,S ..,T ..}".
 
@@ -143,7 +129,7 @@ def ik_command(pose, tool_text, base_text, robot, near_text, fmt) -> None:
     if target.t is not None:
         rows = [r for r in rows if r["t"] == target.t]
     if not rows:
-        raise _DomainError(f"no solution within the axis ranges with S {target.s}, T {target.t}")
+        raise CommandError(f"no solution within the axis ranges with S {target.s}, T {target.t}")
     if fmt == "json":
         click.echo(json_dumps({"solutions": rows}))
         return

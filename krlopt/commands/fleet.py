@@ -7,16 +7,10 @@ import os
 import click
 
 from ..errors import KrlError
-from ._common import format_option, json_dumps
+from ._common import CommandError, format_option, json_dumps
 
 # Keep these in step with fleet.compute (not imported here so that `krlopt --help` stays light).
 _PRICE, _CO2 = 0.18, 0.38
-
-
-class _Failure(click.ClickException):
-    """One ``Error: ...`` line, exit 2 (bad input, or nothing could be done)."""
-
-    exit_code = 2
 
 
 @click.command("fleet")
@@ -63,19 +57,19 @@ def command(inventory, report, price, co2, efficiency, output, fmt, plot, top) -
     inputs = {os.path.realpath(inventory), os.path.realpath(report)}
     for target in (output, plot):
         if target and os.path.realpath(target) in inputs:
-            raise _Failure(f"{target}: is an input file; refusing to overwrite it")
+            raise CommandError(f"{target}: is an input file; refusing to overwrite it")
     try:
         inv = fleet.read_inventory(inventory)
         sav = fleet.read_savings(report)
         result = fleet.fleet_table(inv, sav, price=price, co2=co2, efficiency=efficiency)
     except KrlError as exc:
-        raise _Failure(str(exc)) from None
+        raise CommandError(str(exc)) from None
     if sav.empty:
-        raise _Failure(f"{report}: the report lists no moves (did `krlopt optimize` find any programs?)")
+        raise CommandError(f"{report}: the report lists no moves (did `krlopt optimize` find any programs?)")
     for warning in result.warnings:
         click.echo(f"Warning: {warning}", err=True)
     if result.matched_count == 0:
-        raise _Failure(f"none of the {len(result.rows)} inventory rows has a program in {report}")
+        raise CommandError(f"none of the {len(result.rows)} inventory rows has a program in {report}")
     try:
         if output:
             write_csv(result, output)
@@ -84,7 +78,7 @@ def command(inventory, report, price, co2, efficiency, output, fmt, plot, top) -
 
             plot_savings(result, plot, top)
     except KrlError as exc:
-        raise _Failure(str(exc)) from None
+        raise CommandError(str(exc)) from None
     if fmt == "json":
         click.echo(json_dumps(to_document(result)))
     else:

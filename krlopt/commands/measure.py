@@ -5,13 +5,7 @@ from __future__ import annotations
 import click
 
 from ..errors import KrlError
-from ._common import axes_from_option, finite, format_option, json_dumps
-
-
-class _Failure(click.ClickException):
-    """One ``Error: ...`` line, exit 2 (bad input, or nothing could be done)."""
-
-    exit_code = 2
+from ._common import CommandError, axes_from_option, finite, format_option, json_dumps
 
 
 @click.command("measure")
@@ -100,7 +94,7 @@ def command(log, fmt, plot, threshold_w, release_w, min_duration, merge_gap, cut
                                         via_deg, duration, move_number, robot, model, not no_compensation,
                                         payload, by_pose=program_path is not None)
     except KrlError as exc:
-        raise _Failure(str(exc)) from None
+        raise CommandError(str(exc)) from None
     for warning in warnings:
         click.echo(f"Warning: {warning}", err=True)
     click.echo(json_dumps(document) if fmt == "json" else text)

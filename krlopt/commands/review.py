@@ -7,7 +7,7 @@ from pathlib import Path
 import click
 
 from ..pipeline import Settings
-from ._common import dynamics_options, krl_errors_as_usage
+from ._common import dynamics_options
 
 
 @click.command("review")
@@ -16,7 +16,6 @@ from ._common import dynamics_options, krl_errors_as_usage
 @click.option("-o", "--output", "page", type=click.Path(path_type=Path, dir_okay=False), required=True,
               help="The HTML page to write (replaced atomically).")
 @dynamics_options()
-@krl_errors_as_usage
 def command(orig: Path, out: Path, page: Path, robot, inertia, model, energy_model, no_compensation) -> None:
     """Write a review page of the via points krlopt put into OUT (compared with ORIG).
 
