@@ -12,7 +12,7 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .errors import KrlError, OutputError
+from .errors import KrlError, OutputError, where
 from .execute import run_jobs
 from .krl.discover import ProgramFiles, discover_all, find_config
 from .pipeline import ProgramJob, Settings
@@ -157,9 +157,8 @@ def failed_file_rows(files: list[FileResult]) -> list[MoveResult]:
         if fr.status != "failed" or not fr.error:
             continue
         e = fr.error
-        where = ":".join(str(x) for x in (e.get("file"), e.get("line"), e.get("column")) if x)
         rows.append(MoveResult(program=Path(fr.file or "").stem, file=fr.file, line=e.get("line"),
-                               point=None, status="failed", reason=f"{where}: {e.get('message')}"))
+                               point=None, status="failed", reason=f"{where(e)}: {e.get('message')}"))
     return rows
 
 
@@ -193,11 +192,7 @@ def run_batch(paths, outdir, settings: Settings, config=None, n_jobs=None, sched
         batch.moves.extend(outcome.moves)
         batch.files.extend(outcome.files)
         outputs.update(outcome.outputs)
-    for f in batch.files:
-        if f.error:
-            e = f.error
-            where = ":".join(str(x) for x in (e.get("file"), e.get("line"), e.get("column")) if x)
-            batch.errors.append(f"{where}: {e.get('message')}")
+    batch.errors.extend(f"{where(f.error)}: {f.error.get('message')}" for f in batch.files if f.error)
     if out is not None:
         for fr in batch.files:
             fr.output = str(out / fr.file) if fr.file else None

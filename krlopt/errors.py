@@ -27,6 +27,22 @@ class Location:
         return ":".join(parts)
 
 
+def error_record(exc: BaseException, default_file=None) -> dict:
+    """``{"file", "line", "column", "message"}`` of an exception, for every output format;
+    ``default_file`` where the error itself names none."""
+    if isinstance(exc, LocatedError):
+        record = exc.to_dict()
+        record["file"] = record["file"] or (None if default_file is None else str(default_file))
+        return record
+    return {"file": None if default_file is None else str(default_file), "line": None, "column": None,
+            "message": str(exc)}
+
+
+def where(error: dict) -> str:
+    """``file:line:column`` of an error record (the ``to_dict()`` shape), parts that are known."""
+    return ":".join(str(error[k]) for k in ("file", "line", "column") if error.get(k) is not None)
+
+
 class LocatedError(KrlError):
     """An error tied to a place in an input file; ``str()`` starts with ``file:line:col``."""
 

@@ -19,7 +19,7 @@ from threadpoolctl import threadpool_limits
 
 from .emit import existing_via, is_via, plan_via_points, via_values
 from .emit.plan import round_via
-from .errors import KrlError, LocatedError
+from .errors import KrlError, error_record
 from .jointspace import assigned_vel_percent, resolve_move
 from .krl.config import load_config
 from .krl.parse import parse_program
@@ -80,14 +80,6 @@ def _axes_dict(values, digits: int | None = 6) -> dict[str, float]:
     """``{"a1": .., ..., "a6": ..}``; ``digits=None`` keeps the values exactly (written vias)."""
     return {k: float(v) if digits is None else round(float(v), digits)
             for k, v in zip(AXES, values, strict=True)}
-
-
-def _error_dict(exc: BaseException, default_file: str | None) -> dict:
-    if isinstance(exc, LocatedError):
-        d = exc.to_dict()
-        d["file"] = d["file"] or default_file
-        return d
-    return {"file": default_file, "line": None, "column": None, "message": str(exc)}
 
 
 def _load_config(path: Path | None):
@@ -248,10 +240,10 @@ def _process_program(job: ProgramJob, settings: Settings) -> ProgramOutcome:
     try:
         program = parse_program(job.src, job.dat) if job.src else None
     except KrlError as exc:
-        outcome.files.append(FileResult(main_rel, "failed", error=_error_dict(exc, main_rel)))
+        outcome.files.append(FileResult(main_rel, "failed", error=error_record(exc, main_rel)))
         return outcome
     except Exception as exc:  # a bug: report it as a failure of this file, go on with others
-        outcome.files.append(FileResult(main_rel, "failed", error=_error_dict(
+        outcome.files.append(FileResult(main_rel, "failed", error=error_record(
             RuntimeError(f"internal error: {exc!r}\n{traceback.format_exc(limit=3)}"), main_rel)))
         return outcome
     if program is None:
@@ -312,7 +304,7 @@ def _plan_writes(program, job, settings, to_write, outcome: ProgramOutcome) -> N
         for record in optimized:
             record.status, record.reason = "failed", f"not written: {str(exc).splitlines()[0]}"
             record.via = None
-        result.status, result.error = "failed", _error_dict(exc, main_rel)
+        result.status, result.error = "failed", error_record(exc, main_rel)
         return
     # the edit lists the inserted vias first, then the updated ones, each in the order given
     for record, planned in zip([r for _, r, _ in inserts] + [r for _, r, _ in updates], edit.vias,

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import click
 
+from ..errors import where
 from ..pipeline import Settings
 from ._common import dynamics_options
 
@@ -49,7 +50,6 @@ def command(orig: Path, out: Path, page: Path, robot, inertia, model, energy_mod
                f"{t['after_j']:.1f} J, saving {t['saving_j']:.1f} J ({t['saving_pct']:.1f} %); "
                f"{len(data.failed)} failed", err=True)
     for error in data.failed:
-        where = ":".join(str(x) for x in (error.get("file"), error.get("line"), error.get("column")) if x)
-        click.echo(f"Error: {where}: {error.get('message')}", err=True)
+        click.echo(f"Error: {where(error)}: {error.get('message')}", err=True)
     if data.failed:
         raise click.exceptions.Exit(1)

@@ -7,7 +7,7 @@ import io
 
 import click
 
-from ..errors import KrlError, LocatedError
+from ..errors import KrlError, error_record, where
 from ..jointspace import resolve_end, resolve_start
 from ..krl.config import load_config
 from ..krl.discover import discover_all, find_config
@@ -50,14 +50,6 @@ def _end_of_aggregate(agg: Aggregate, what: str):
     return False, None, f"{what} is incomplete"
 
 
-def _error_entry(exc: KrlError, path) -> dict:
-    if isinstance(exc, LocatedError):
-        entry = exc.to_dict()
-        entry["file"] = entry["file"] or str(path)
-        return entry
-    return {"file": str(path), "line": None, "column": None, "message": str(exc)}
-
-
 def _joint_space(desc, program, motion, config, start_known, end_known, reasons):
     """Start/end known in joint space (IK with S/T, tool, base); reasons appended when not."""
     known = {"start": start_known, "end": end_known}
@@ -91,12 +83,12 @@ def scan_paths(paths, all_ptp: bool = False, robot: str | None = None, config_pa
             try:
                 program = parse_src(files.src)
             except KrlError as exc:
-                errors.append(_error_entry(exc, files.src))
+                errors.append(error_record(exc, files.src))
         if files.dat is not None:
             try:
                 dat = parse_dat(files.dat)
             except KrlError as exc:
-                errors.append(_error_entry(exc, files.dat))
+                errors.append(error_record(exc, files.dat))
                 dat = None
             if program is None and files.src is None:
                 program = Program(name=files.name, src=None, dat=dat)
@@ -133,7 +125,7 @@ def _config(files, paths, override, cache: dict, errors: list):
             cache[path] = load_config(path)
         except KrlError as exc:
             cache[path] = None
-            errors.append(_error_entry(exc, path))
+            errors.append(error_record(exc, path))
     return cache[path]
 
 
@@ -195,8 +187,7 @@ def command(paths, all_ptp, fmt, robot, config_path) -> None:
     else:
         click.echo(_table(doc), nl=False)
     for err in doc["errors"]:
-        where = ":".join(str(x) for x in (err["file"], err["line"], err["column"]) if x is not None)
-        click.echo(f"Error: {where}: {err['message']}", err=True)
+        click.echo(f"Error: {where(err)}: {err['message']}", err=True)
     for warning in symlink_warnings(paths):
         click.echo(f"Warning: {warning}", err=True)
     if not doc["programs"]:
