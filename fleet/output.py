@@ -9,11 +9,9 @@ import pandas as pd
 
 from krlopt.emit.write import write_atomic
 
-from .compute import FleetResult
+from .compute import FLEET_COLUMNS, FleetResult
 
-JSON_ROW_COLUMNS = ["robot_id", "program", "robots", "runs_per_unit", "units_per_day", "days_per_year",
-                    "matched", "report_file", "optimized_moves", "saving_j_per_run", "kwh_per_year",
-                    "eur_per_year", "co2_kg_per_year", "note"]
+JSON_ROW_COLUMNS = [c for c in FLEET_COLUMNS if c != "line"]  # the line is for error messages
 
 
 def _plain(value):

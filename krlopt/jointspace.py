@@ -123,6 +123,11 @@ def assigned_vel_percent(program: Program, motion: Motion) -> float | None:
     return min([100.0, *values]) if values else None
 
 
+def vel_percent(program: Program, motion: Motion) -> float:
+    """The move's VEL [%]: its inline form / BAS value, else ``$VEL_AXIS`` assignments, else 100."""
+    return motion.vel_percent or assigned_vel_percent(program, motion) or 100.0
+
+
 def motion_context(program: Program, motion: Motion, config: ControllerConfig | None) -> PointContext:
     """Tool/base/load numbers of a motion: its FDAT (as the pendant's inline forms set them,
     with the load of the tool's number), else ``$TOOL/$BASE/$LOAD`` assignments before it."""
@@ -287,4 +292,4 @@ def move_at_line(desc: RobotDescription, program: Program, line: int,
         start=move.start.axes, end=move.end.axes,
         via=None if via_motion is None else np.asarray(via_values(program, via_motion), dtype=float),
         duration_s=float(options["duration"]) if "duration" in options else None,
-        vel_percent=motion.vel_percent or 100.0, context=move.context)
+        vel_percent=vel_percent(program, motion), context=move.context)

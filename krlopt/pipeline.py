@@ -20,7 +20,7 @@ from threadpoolctl import threadpool_limits
 from .emit import existing_via, is_via, plan_via_points, via_values
 from .emit.plan import round_via
 from .errors import KrlError, error_record
-from .jointspace import assigned_vel_percent, resolve_move
+from .jointspace import resolve_move, vel_percent
 from .krl.config import load_config
 from .krl.parse import parse_program
 from .motion.duration import estimate_duration
@@ -82,12 +82,6 @@ def _axes_dict(values, digits: int | None = 6) -> dict[str, float]:
             for k, v in zip(AXES, values, strict=True)}
 
 
-def _load_config(path: Path | None):
-    if path is None:
-        return None
-    return load_config(path)
-
-
 def selected_motions(program, all_ptp: bool, written_only: bool = False):
     """The motions to work on: flagged ones, or with ``all_ptp`` every PTP as well, or with
     ``written_only`` the flagged ones and those krlopt already gave a via point; never krlopt's via points
@@ -133,7 +127,7 @@ def _optimise_move(program, job, motion, config, settings: Settings, record: Mov
     move = resolve_move(desc, program, motion, config, first=existing)
     start, end, ctx_end = move.start, move.end, move.context
     record.start, record.end = _axes_dict(start.axes), _axes_dict(end.axes)
-    vel = motion.vel_percent or assigned_vel_percent(program, motion) or 100.0
+    vel = vel_percent(program, motion)
     flag_opts = motion.flag.options if motion.flag is not None else {}
     duration = float(flag_opts["duration"]) if "duration" in flag_opts else None
     if duration is None:
@@ -249,7 +243,7 @@ def _process_program(job: ProgramJob, settings: Settings) -> ProgramOutcome:
     if program is None:
         return outcome
     try:
-        config = _load_config(job.config)
+        config = load_config(job.config) if job.config is not None else None
     except KrlError as exc:
         config = None
         config_error = str(exc)

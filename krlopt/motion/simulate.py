@@ -99,6 +99,8 @@ def simulate(
     power = tau * qd_rad
     limit = desc.speed_deg_s * vel_percent / 100.0
     peak_speed = np.abs(traj.qd).max(axis=0)
+    energy(power[:1], dt, energy_model)  # an unknown energy model is a ValueError naming the known ones
+    energies = all_energies(power, dt)
     return Simulation(
         t=traj.t,
         q=traj.q,
@@ -107,8 +109,8 @@ def simulate(
         tau=tau,
         power=power,
         energy_model=energy_model,
-        energy_j=energy(power, dt, energy_model),
-        energies=all_energies(power, dt),
+        energy_j=energies[energy_model],
+        energies=energies,
         energy_per_axis_j=per_axis_breakdown(power, dt),
         peak_speed_deg_s=peak_speed,
         peak_acc_deg_s2=np.abs(traj.qdd).max(axis=0),

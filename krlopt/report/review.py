@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -171,8 +172,9 @@ class Hunk:
     path: str
     lines: list[str]
 
-    @property
+    @cached_property
     def words(self) -> set[str]:
+        """The names the hunk's lines mention (upper case), read once."""
         return {w.upper() for line in self.lines for w in _WORD.findall(line)}
 
 
@@ -314,19 +316,22 @@ class _Context:
     load: object = None
 
 
-def _program_context(job, record: MoveResult) -> _Context:
-    """VEL %, tool and load of a move as the pipeline sees them (defaults when unknown)."""
-    try:
-        from ..jointspace import motion_context
-        from ..krl import load_config, parse_program
+def _program_contexts(job) -> dict[int, _Context]:
+    """VEL %, tool and load of each motion of a program by line, as the pipeline sees them
+    (parsed once per program; a line that is missing gets the defaults)."""
+    from ..jointspace import motion_context, vel_percent
+    from ..krl import load_config, parse_program
 
+    try:
         program = parse_program(job.src, job.dat)
-        motion = next(m for m in program.motions if m.line == record.line)
         config = load_config(job.config) if job.config else None
-        ctx = motion_context(program, motion, config)
-        return _Context(motion.vel_percent or 100.0, ctx.tool, ctx.load)
-    except (ImportError, KrlError, StopIteration):
-        return _Context()
+        contexts = {}
+        for motion in program.motions:
+            ctx = motion_context(program, motion, config)
+            contexts[motion.line] = _Context(vel_percent(program, motion), ctx.tool, ctx.load)
+        return contexts
+    except KrlError:
+        return {}
 
 
 def _relative(error: dict, root: Path) -> dict:
@@ -370,12 +375,13 @@ def collect_review(orig: Path | str, out: Path | str, settings) -> ReviewData:
         outcome = process_program(job, dry)
         data.failed.extend(_relative(f.error, out) for f in outcome.files if f.error)
         files = tuple(r for r in (job.src_rel, job.dat_rel) if r)
+        contexts = _program_contexts(job) if outcome.moves else {}
         for record in outcome.moves:
             if not (record.via_name and record.via and record.start and record.end and record.duration_s):
                 data.other_moves.append(record)
                 continue
             desc = load_robot(settings.robot)
-            ctx = _program_context(job, record)
+            ctx = contexts.get(record.line, _Context())
             dyn = build_dynamics(desc, inertia=settings.inertia, payload=ctx.load,
                                  compensation=settings.compensation, model=settings.model)
             start = _axes(record.start)

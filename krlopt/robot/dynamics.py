@@ -290,17 +290,20 @@ class Dynamics:
 
     def potential_energy(self, q) -> np.ndarray:
         """Potential energy (N,) [J] of links and payload at q (N, 6) (rigid model, no cylinder)."""
-        q = np.atleast_2d(np.asarray(q, dtype=float))
-        th = np.radians(self.desc.offset_deg) + self.desc.sign * q
+        th = self._theta(np.atleast_2d(np.asarray(q, dtype=float)))
         data = self.model.createData()
         out = np.empty(len(q))
         for k, x in enumerate(th):  # not a hot path: tests and diagnostics only
             out[k] = pin.computePotentialEnergy(self.model, data, x)
         return out
 
+    def _theta(self, q):
+        """Model joint angles [rad] from controller axes q [rad]: sign * q + offset."""
+        return np.radians(self.desc.offset_deg) + self.desc.sign * q
+
     def _to_model(self, q, qd, qdd):
         sign = self.desc.sign
-        return np.radians(self.desc.offset_deg) + sign * q, sign * qd, sign * qdd
+        return self._theta(q), sign * qd, sign * qdd
 
     def torques_reference(self, q, qd, qdd) -> np.ndarray:
         """Per-sample ``pin.rnea`` loop (N, 6) [Nm]: the baseline and second implementation."""
@@ -350,7 +353,6 @@ def _rigid_kernel(desc: RobotDescription, model: pin.Model, compensation: bool):
     def kernel(q, qd, qdd):
         return sign * inner(off + sign * q, sign * qd, sign * qdd)
 
-    kernel.inner = inner
     return kernel
 
 

@@ -83,7 +83,7 @@ def rotation_to_abc(rot) -> np.ndarray:
     m12 = -sa * r[..., 0, 2] + ca * r[..., 1, 2]
     b = np.arctan2(-r[..., 2, 0], m00)
     c = np.arctan2(-m12, m11)
-    return _wrap180(np.degrees(np.stack([a, b, c], axis=-1)))
+    return wrap180(np.degrees(np.stack([a, b, c], axis=-1)))
 
 
 def matrix_to_frame(matrix) -> tuple[float, float, float, float, float, float]:
@@ -129,7 +129,7 @@ def invert(frame_or_matrix) -> np.ndarray:
     return out
 
 
-def _wrap180(deg: np.ndarray) -> np.ndarray:
-    """Angles into (-180, 180]."""
-    wrapped = np.mod(deg + 180.0, 360.0) - 180.0
+def wrap180(deg) -> np.ndarray:
+    """Angles [deg] into (-180, 180]."""
+    wrapped = np.mod(np.asarray(deg, dtype=float) + 180.0, 360.0) - 180.0
     return np.where(wrapped <= -180.0, wrapped + 360.0, wrapped)

@@ -32,7 +32,7 @@ import numpy as np
 
 from ..errors import AxisRangeError, RobotError, UnreachableError
 from .description import RobotDescription
-from .frames import as_matrix, invert, matrices_to_frames, rot_x, rot_z, rotation_abc
+from .frames import as_matrix, invert, matrices_to_frames, rot_x, rot_z, rotation_abc, wrap180
 
 _RANGE_TOL = 1e-9  # deg, as RobotDescription.check_axes
 _SINGULAR = 1e-9  # |sin| below which a joint angle is indeterminate (wrist / shoulder)
@@ -65,11 +65,9 @@ class Pose:
 
 def _flange_in_dh6(desc: RobotDescription) -> np.ndarray:
     """(4, 4) flange frame relative to DH frame 6 (data key ``kinematics.flange_abc_deg``)."""
-    abc = getattr(desc, "flange_abc_deg", None)
-    if abc is None:
-        abc = desc.raw.get("kinematics", {}).get("flange_abc_deg", (0.0, 0.0, 0.0))
     out = np.eye(4)
-    out[:3, :3] = rotation_abc(*np.asarray(abc, dtype=float))
+    if desc.flange_abc_deg is not None:  # None: a URDF robot without a DH table
+        out[:3, :3] = rotation_abc(*desc.flange_abc_deg)
     return out
 
 
@@ -84,7 +82,7 @@ def dh_theta(desc: RobotDescription, axes_deg) -> np.ndarray:
 
 def axes_from_theta(desc: RobotDescription, theta_rad) -> np.ndarray:
     """Controller axes [deg] in (-180, 180] from DH angles theta [rad] (..., 6)."""
-    return _wrap180(desc.dh_deg_to_axes(np.degrees(theta_rad)))
+    return wrap180(desc.dh_deg_to_axes(np.degrees(theta_rad)))
 
 
 def _dh_matrices(theta, d_mm, a_mm, alpha) -> np.ndarray:
@@ -387,7 +385,3 @@ def _apply_turn(axes: np.ndarray, turn: int) -> np.ndarray:
 def _fmt_axes(axes) -> str:
     return "{" + ", ".join(f"A{i + 1} {v:.3f}" for i, v in enumerate(axes)) + "}"
 
-
-def _wrap180(deg):
-    wrapped = np.mod(np.asarray(deg, dtype=float) + 180.0, 360.0) - 180.0
-    return np.where(wrapped <= -180.0, wrapped + 360.0, wrapped)

@@ -14,22 +14,13 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import RobotError
-from ..krl.model import Frame, Load
+from ..krl.model import Load
 from .description import RobotDescription
+from .frames import rotation_abc
 
 
 class DefaultLoadWarning(UserWarning):
     """A load ``M -1`` was replaced by the rated payload."""
-
-
-def frame_rotation(frame: Frame) -> np.ndarray:
-    """Rotation matrix (3, 3) of a KUKA frame: Rz(A) Ry(B) Rx(C), angles in degrees."""
-    a, b, c = np.radians([frame.a, frame.b, frame.c])
-    ca, sa, cb, sb, cc, sc = np.cos(a), np.sin(a), np.cos(b), np.sin(b), np.cos(c), np.sin(c)
-    rz = np.array([[ca, -sa, 0.0], [sa, ca, 0.0], [0.0, 0.0, 1.0]])
-    ry = np.array([[cb, 0.0, sb], [0.0, 1.0, 0.0], [-sb, 0.0, cb]])
-    rx = np.array([[1.0, 0.0, 0.0], [0.0, cc, -sc], [0.0, sc, cc]])
-    return rz @ ry @ rx
 
 
 def resolve_mass(load: Load, desc: RobotDescription) -> float:
@@ -53,7 +44,7 @@ def load_inertia(load: Load, desc: RobotDescription) -> pin.Inertia | None:
     mass = resolve_mass(load, desc)
     if mass == 0.0:
         return None
-    rot = frame_rotation(load.cm)
+    rot = rotation_abc(load.cm.a, load.cm.b, load.cm.c)
     com = np.array([load.cm.x, load.cm.y, load.cm.z]) / 1000.0
     j = np.clip(np.asarray(load.inertia, dtype=float), 0.0, None)  # -1 in a default load: none given
     return pin.Inertia(mass, com, rot @ np.diag(j) @ rot.T)

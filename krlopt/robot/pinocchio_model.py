@@ -6,7 +6,7 @@ shipped description folds the offsets into the mapping: theta2 = A2, theta3 = A3
 theta6 = A6 + 90 deg, theta_offset = 0). Body i is expressed in joint frame i (DH frame i-1
 turned by theta_i + theta_offset_i), so DH frame i = joint frame i * B_i, B_i = Tz Tx Rx.
 The ``flange`` frame is KUKA's flange (x out of the flange; aligned with the base at
-A = (0,-90,90,0,0,0)); see :data:`FLANGE_ROTATION`.
+A = (0,-90,90,0,0,0)); see :func:`flange_rotation` and the description's ``flange_abc_deg``.
 
 A URDF robot (``desc.urdf_path``) gets its chain from :mod:`.urdf` instead: six revolute-Z joints
 at the URDF's joint placements (turned so that each axis is z), variable = the URDF joint value
@@ -22,10 +22,6 @@ import pinocchio as pin
 from ..errors import RobotError
 from .description import InertialSet, RobotDescription
 from .frames import rot_x, rot_z, rotation_abc
-
-# Flange frame in DH frame 6: KUKA's flange has x out of the flange (= DH z6) and is aligned
-# with the base at A = (0,-90,90,0,0,0) (checked against the published URDF's flange).
-FLANGE_ROTATION = np.array([[0.0, -1.0, 0.0], [0.0, 0.0, -1.0], [1.0, 0.0, 0.0]])
 
 
 def flange_rotation(desc) -> np.ndarray:

@@ -160,8 +160,3 @@ def load_urdf_arm(path: str | Path, joints, flange: str = "flange") -> UrdfArm:
     except OSError:
         raise RobotError(f"{p}: URDF file not found") from None
     return _load(str(p.resolve()), tuple(str(j) for j in joints), str(flange), mtime)
-
-
-def raw_model(arm: UrdfArm) -> pin.Model:
-    """A fresh copy of the arm's chain (for adding bodies without touching the cached one)."""
-    return pin.Model(arm.model)
