@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from .emit import existing_via, is_via, plan_via_points, via_values
+from .emit import existing_via, plan_via_points, via_values
 from .emit.plan import round_via
 from .errors import KrlError, error_record
 from .jointspace import resolve_move, vel_percent
@@ -31,6 +31,7 @@ from .robot.description import load_robot
 from .robot.dynamics import build_dynamics
 from .robot.payload import DefaultLoadWarning
 from .safety import unsafe_result, written_via
+from .selection import selected_motions
 
 SAVING_THRESHOLD_J = 0.5  # below this a via point is not worth writing
 AXES = tuple(f"a{i}" for i in range(1, 7))
@@ -80,26 +81,6 @@ def _axes_dict(values, digits: int | None = 6) -> dict[str, float]:
     """``{"a1": .., ..., "a6": ..}``; ``digits=None`` keeps the values exactly (written vias)."""
     return {k: float(v) if digits is None else round(float(v), digits)
             for k, v in zip(AXES, values, strict=True)}
-
-
-def selected_motions(program, all_ptp: bool, written_only: bool = False):
-    """The motions to work on: flagged ones, or with ``all_ptp`` every PTP as well, or with
-    ``written_only`` the flagged ones and those krlopt already gave a via point; never krlopt's via points
-    themselves (they are part of the move after them)."""
-    chosen = []
-    for motion in program.motions:
-        if is_via(motion):
-            continue
-        if written_only:
-            if existing_via(program, motion) is not None or motion.flag is not None:
-                chosen.append(motion)
-            continue
-        flag = motion.flag
-        if flag is not None and str(flag.options.get("skip", "false")).lower() in ("", "true", "1", "yes"):
-            continue
-        if flag is not None or (all_ptp and motion.is_ptp):
-            chosen.append(motion)
-    return chosen
 
 
 def _move_record(program, job: ProgramJob, motion, settings: Settings) -> MoveResult:

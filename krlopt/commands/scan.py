@@ -14,6 +14,7 @@ from ..krl.discover import discover_all, find_config
 from ..krl.model import Aggregate, Motion, Program
 from ..krl.parse import parse_dat, parse_src
 from ..robot.description import load_robot
+from ..selection import selected_motions
 from ._common import json_dumps
 
 _AXIS_TYPES = {"E6AXIS", "AXIS"}
@@ -63,7 +64,8 @@ def _joint_space(desc, program, motion, config, start_known, end_known, reasons)
     return known["start"], known["end"]
 
 
-def scan_paths(paths, all_ptp: bool = False, robot: str | None = None, config_path=None) -> dict:
+def scan_paths(paths, all_ptp: bool = False, robot: str | None = None, config_path=None,
+               warnings: list[str] | None = None) -> dict:
     """The scan document ``{"programs": [...], "errors": [...]}`` for files/folders ``paths``.
 
     Start and end count as known when they can be put into joint space: axis points as they
@@ -72,6 +74,8 @@ def scan_paths(paths, all_ptp: bool = False, robot: str | None = None, config_pa
     """
     desc = load_robot(robot)
     found = discover_all(paths)
+    if warnings is not None:
+        warnings.extend(f"{link}: symbolic link, not followed" for link in found.symlinks)
     configs: dict = {}
     programs, errors = [], []
     for missing in found.missing:
@@ -98,10 +102,9 @@ def scan_paths(paths, all_ptp: bool = False, robot: str | None = None, config_pa
             continue
         config = _config(files, paths, config_path, configs, errors)
         motions = []
+        chosen = {id(m) for m in selected_motions(program, all_ptp)}  # what optimize would work on
         for m in program.motions:
-            flagged = m.flag is not None and m.flag.options.get("skip", "false") != "true"
-            if all_ptp and m.is_ptp:
-                flagged = True
+            flagged = id(m) in chosen
             end_known, end, end_reason = end_of(program, m)
             reasons = [r for r in (None if m.start.known else m.start.reason, end_reason) if r]
             start_known, end_known = _joint_space(desc, program, m, config, m.start.known, end_known,
@@ -127,11 +130,6 @@ def _config(files, paths, override, cache: dict, errors: list):
             cache[path] = None
             errors.append(error_record(exc, path))
     return cache[path]
-
-
-def symlink_warnings(paths) -> list[str]:
-    """One warning per symbolic link below ``paths``: links are never followed."""
-    return [f"{link}: symbolic link, not followed" for link in discover_all(paths).symlinks]
 
 
 def _literal(m: Motion) -> str | None:
@@ -179,7 +177,8 @@ def command(paths, all_ptp, fmt, robot, config_path) -> None:
     (';@krlopt' above a motion, or all PTP with --all-ptp) and whether each move's start and
     end are known in joint space, with the reason when not. Exit 1 when some files failed.
     """
-    doc = scan_paths(paths, all_ptp, robot=robot, config_path=config_path)
+    warnings: list[str] = []
+    doc = scan_paths(paths, all_ptp, robot=robot, config_path=config_path, warnings=warnings)
     if fmt == "json":
         click.echo(json_dumps(doc))
     elif fmt == "csv":
@@ -188,7 +187,7 @@ def command(paths, all_ptp, fmt, robot, config_path) -> None:
         click.echo(_table(doc), nl=False)
     for err in doc["errors"]:
         click.echo(f"Error: {where(err)}: {err['message']}", err=True)
-    for warning in symlink_warnings(paths):
+    for warning in warnings:
         click.echo(f"Warning: {warning}", err=True)
     if not doc["programs"]:
         if not doc["errors"]:
