@@ -114,3 +114,16 @@ def test_start_flag_survives_a_second_run(tmp_path):
     assert move["status"] == "unchanged" and "already written" in move["reason"]
     assert move["energy_initial_j"] == json.loads(first.stdout)["moves"][0]["energy_initial_j"]
     assert (out / "Cell.src").read_bytes() == (again / "Cell.src").read_bytes()
+
+
+def test_scan_flags_what_optimize_works_on(tmp_path):
+    """Same selection in both commands: skip honoured, krlopt's own via point not a move."""
+    folder = _cell(tmp_path, "PTP XLAST\n;@krlopt skip\nPTP XHOME\nPTP XLAST\n;@krlopt\nPTP XHOME\n")
+    out = tmp_path / "out"
+    assert CliRunner().invoke(cli, ["optimize", str(folder), "-o", str(out)]).exit_code == 0
+    for args in ([], ["--all-ptp"]):
+        scan = CliRunner().invoke(cli, ["scan", str(out), "--format", "json", *args])
+        motions = [m for p in json.loads(scan.stdout)["programs"] for m in p["motions"]]
+        flagged = [m["line"] for m in motions if m["flagged"]]
+        opt = CliRunner().invoke(cli, ["optimize", str(out), "--dry-run", "--format", "json", *args])
+        assert flagged == [m["line"] for m in json.loads(opt.stdout)["moves"]], args
