@@ -57,7 +57,6 @@ class LineTable:
 class Fold:
     """A ;FOLD ... ;ENDFOLD pair; ``span`` covers both lines including the ENDFOLD newline."""
 
-    first_line: str  # the ;FOLD comment text
     span: Span
     inline_form: InlineForm | None
 
@@ -69,7 +68,6 @@ class Fold:
 class CommentScan:
     folds: list[Fold]
     flags: dict[int, Flag]  # line -> flag
-    comment_only: set[int]  # lines that hold only a comment
 
 
 def parse_inline_form(comment: str) -> InlineForm | None:
@@ -125,11 +123,10 @@ def parse_flag(body: str, span: Span, path) -> Flag:
 
 
 def scan_comments(lines: LineTable, path) -> CommentScan:
-    """Folds (paired), flags and comment-only lines of a text; unbalanced ENDFOLDs are ignored."""
+    """Folds (paired) and flags of a text; unbalanced ENDFOLDs are ignored."""
     text = lines.text
     folds: list[Fold] = []
     flags: dict[int, Flag] = {}
-    comment_only: set[int] = set()
     stack: list[tuple[int, str]] = []
     for m in _LINE.finditer(text):
         comment = m.group(2)
@@ -138,11 +135,10 @@ def scan_comments(lines: LineTable, path) -> CommentScan:
                 break
             continue
         line = lines.line_of(m.start())
-        comment_only.add(line)
         if _ENDFOLD.match(comment):
             if stack:
                 first, first_text = stack.pop()
-                folds.append(Fold(first_text, lines.lines_span(first, line), parse_inline_form(first_text)))
+                folds.append(Fold(lines.lines_span(first, line), parse_inline_form(first_text)))
         elif _FOLD.match(comment):
             stack.append((line, comment))
         elif flag := _FLAG.match(comment):
@@ -151,7 +147,7 @@ def scan_comments(lines: LineTable, path) -> CommentScan:
         if m.end() >= len(text):
             break
     folds.sort(key=lambda f: f.span.start)
-    return CommentScan(folds, flags, comment_only)
+    return CommentScan(folds, flags)
 
 
 def is_motion_form(fold: Fold) -> bool:

@@ -130,10 +130,8 @@ class _SrcWalker:
 
     def walk(self, tree: Tree) -> None:
         for child in tree.children:
-            if isinstance(child, Tree) and child.data == "routine":
+            if isinstance(child, Tree) and child.data == "routine":  # & headers carry nothing
                 self.routine(child)
-            elif isinstance(child, Tree) and child.data == "header":
-                continue
 
     def routine(self, tree: Tree) -> None:
         head, end = tree.children[0], tree.children[-1]
@@ -143,9 +141,9 @@ class _SrcWalker:
                                  line=head.line, column=head.column,
                                  context=caret_context(self.src.text, head.line, head.column))
         name = m.group(3)
-        kind = m.group(2).upper() if m else "DEF"
+        kind = m.group(2).upper()
         span = self.lines.span(head.start_pos, end.end_pos)
-        routine = Routine(name, kind, span, is_global=bool(m and m.group(1)))
+        routine = Routine(name, kind, span, is_global=bool(m.group(1)))
         self.routines.append(routine)
         events: list = [("start", name, head.line)]
         self.body(tree.children[1:-1], routine, events)
@@ -279,8 +277,8 @@ def parse_src(source, encoding: str | None = None) -> Program:
     folds_used = any(m.inline_form is not None for r in walker.routines for m in r.motions)
     for routine in walker.routines:
         analyse_starts(routine, walker.events[routine.name])
-    name = walker.routines[0].name if walker.routines else Path(src.path).stem
-    return Program(name=Path(src.path).stem if src.path else name, src=src, dat=None,
+    name = Path(src.path).stem if src.path else (walker.routines[0].name if walker.routines else "")
+    return Program(name=name, src=src, dat=None,
                    routines=walker.routines, src_declarations=walker.declarations, folds_used=folds_used)
 
 
