@@ -18,7 +18,6 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 from .emit import existing_via, plan_via_points, via_values
-from .emit.plan import round_via
 from .errors import KrlError, error_record
 from .jointspace import resolve_move, vel_percent
 from .krl.config import load_config
@@ -127,36 +126,23 @@ def _optimise_move(program, job, motion, config, settings: Settings, record: Mov
         record.status, record.reason = "unchanged", "start and end coincide: nothing to optimise"
         return None
     if existing is not None and not settings.update:
-        via = np.asarray(via_values(program, existing), dtype=float)
-        existing_name = existing.target[1:]
-        before = simulate(dyn, start.axes, end.axes, None, duration, settings.step_s,
-                          settings.energy_model, vel, tool=ctx_end.tool)
-        after = simulate(dyn, start.axes, end.axes, via, duration, settings.step_s,
-                         settings.energy_model, vel, tool=ctx_end.tool)
-        record.status = "unchanged"
-        record.reason = f"via point {existing_name} already written by krlopt (use --update to re-optimise)"
-        record.via, record.via_name = _axes_dict(via, digits=None), existing_name
-        _fill_energies(record, before.energy_j, after.energy_j)
-        record.speed_margin_min_deg_s = round(after.speed_margin_min_deg_s, 3)
-        deviation = np.linalg.norm(after.tcp_mm(desc) - before.tcp_mm(desc), axis=1).max()
-        record.max_tcp_deviation_mm = round(float(deviation), 2)
+        _record_existing_via(program, existing, desc, dyn, start.axes, end.axes, duration, vel,
+                             ctx_end.tool, settings, record)
         return None
     result = optimize_via(dyn, start.axes, end.axes, duration=duration, step=settings.step_s,
                           energy_model=settings.energy_model, vel_percent=vel, tool=ctx_end.tool,
                           max_deviation_mm=max_dev, adjust=settings.adjust)
+    status = str(getattr(result.status, "value", result.status))
     record.optimizer = {
         "iterations": int(result.iterations),
         "evaluations": int(result.evaluations),
         "wall_s": round(float(result.wall_s), 4),
-        "status": str(getattr(result.status, "value", result.status)),
+        "status": status,
     }
     _fill_energies(record, result.energy_initial_j, result.energy_optimized_j)
     record.speed_margin_min_deg_s = _round(result.speed_margin_deg_s, 3)
     record.max_tcp_deviation_mm = _round(result.max_tcp_deviation_mm, 2)
     via = np.asarray(result.via_deg, dtype=float)
-    finite = bool(np.all(np.isfinite(via)))
-    record.via = _axes_dict(round_via(via)[0], digits=None) if finite else None  # as it would be written
-    status = str(getattr(result.status, "value", result.status))
     if status in ("failed", "infeasible-start"):
         record.status, record.reason, record.via = "skipped", result.message, None
         return None
@@ -178,6 +164,22 @@ def _optimise_move(program, job, motion, config, settings: Settings, record: Mov
     record.status = "optimized"
     record.reason = note
     return via
+
+
+def _record_existing_via(program, via_motion, desc, dyn, start, end, duration, vel, tool, settings,
+                         record: MoveResult) -> None:
+    """A move krlopt gave a via point before: report it unchanged, with its figures."""
+    via = np.asarray(via_values(program, via_motion), dtype=float)
+    name = via_motion.target[1:]
+    before = simulate(dyn, start, end, None, duration, settings.step_s, settings.energy_model, vel, tool=tool)
+    after = simulate(dyn, start, end, via, duration, settings.step_s, settings.energy_model, vel, tool=tool)
+    record.status = "unchanged"
+    record.reason = f"via point {name} already written by krlopt (use --update to re-optimise)"
+    record.via, record.via_name = _axes_dict(via, digits=None), name
+    _fill_energies(record, before.energy_j, after.energy_j)
+    record.speed_margin_min_deg_s = round(after.speed_margin_min_deg_s, 3)
+    deviation = np.linalg.norm(after.tcp_mm(desc) - before.tcp_mm(desc), axis=1).max()
+    record.max_tcp_deviation_mm = round(float(deviation), 2)
 
 
 def _acc_percent(program, motion) -> float:
