@@ -22,7 +22,9 @@ import pandas as pd
 
 from krlopt.errors import KrlError
 
-J_PER_KWH = 3.6e6
+from .grid import grid_energy
+from .units import J_PER_KWH
+
 # German industrial electricity, medium voltage, new contracts: VEA Strompreisvergleich H1 2025
 # 17.6-18.3 ct/kWh; BDEW Strompreisanalyse 2024/2025 gives the same range for industry.
 DEFAULT_PRICE_EUR_PER_KWH = 0.18
@@ -165,8 +167,6 @@ def fleet_table(inventory: pd.DataFrame, savings: pd.DataFrame, price: float = D
     kwh = saving * factor / J_PER_KWH / eff
     grid_kwh = np.full(n, np.nan)
     if "cycle_s" in savings:
-        from .grid import grid_energy
-
         grid_kwh, grid_notes = grid_energy(inventory, column("energy_j_per_run"), column("cycle_s"), models,
                                            factor, efficiency)
         grid_kwh = np.where(matched, grid_kwh, np.nan)

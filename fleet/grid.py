@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from .compute import J_PER_KWH
+from .units import J_PER_KWH
 
 
 def default_power():

@@ -318,7 +318,7 @@ def load_robot(name_or_path: str | Path | None = None) -> RobotDescription:
         raise RobotError(f"{path}: default_inertia {desc.default_inertia!r} is not a data set "
                          f"(known: {', '.join(sets)})")
     if desc.urdf_path is not None and desc.has_dh:
-        from .chain import check_dh_against_urdf
+        from .urdf import check_dh_against_urdf
 
         check_dh_against_urdf(desc)
     return desc

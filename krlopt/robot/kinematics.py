@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import AxisRangeError, RobotError, UnreachableError
-from .chain import dh_chain, dh_flange_matrices, flange_in_dh6, urdf_flange_matrices
+from .chain import dh_chain, dh_flange_matrices, flange_in_dh6
 from .chain import format_axes as _fmt_axes
 from .description import RobotDescription
 from .frames import as_matrix, invert, matrices_to_frames, rot_x, rot_z, wrap180
@@ -96,6 +96,8 @@ _flange_in_dh6 = flange_in_dh6
 def flange_matrices(desc: RobotDescription, axes_deg) -> np.ndarray:
     """Flange frames in ROBROOT, (..., 4, 4) [mm] for axes (..., 6) [deg]; vectorised."""
     if not desc.has_dh:
+        from .urdf import urdf_flange_matrices  # Pinocchio only for a URDF robot
+
         return urdf_flange_matrices(desc, axes_deg)
     return dh_flange_matrices(desc, axes_deg)
 

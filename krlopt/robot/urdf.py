@@ -22,6 +22,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import RobotError
+from .chain import dh_flange_matrices, format_axes
 
 
 @dataclass(frozen=True, eq=False)
@@ -161,3 +162,38 @@ def load_urdf_arm(path: str | Path, joints, flange: str = "tool0") -> UrdfArm:
     except OSError:
         raise RobotError(f"{p}: URDF file not found") from None
     return _load(str(p.resolve()), tuple(str(j) for j in joints), str(flange), mtime)
+
+
+def urdf_flange_matrices(desc, axes_deg) -> np.ndarray:
+    """Flange frames (..., 4, 4) [mm] from the URDF chain of a side file (``desc``: a
+    :class:`.description.RobotDescription` with ``[urdf]``); axes (..., 6) [deg]."""
+    if desc.urdf_path is None:
+        raise RobotError(f"{desc.name}: the description has no [urdf] file")
+    arm = load_urdf_arm(desc.urdf_path, desc.urdf_joints, desc.urdf_flange)
+    placements = arm.placements_mm()
+    theta = np.radians(desc.controller_to_dh(axes_deg))
+    ct, st = np.cos(theta), np.sin(theta)
+    out = np.broadcast_to(np.eye(4), theta.shape[:-1] + (4, 4)).copy()
+    for i in range(6):
+        rz = np.zeros(theta.shape[:-1] + (4, 4))
+        c, s = ct[..., i], st[..., i]
+        rz[..., 0, 0], rz[..., 0, 1], rz[..., 1, 0], rz[..., 1, 1] = c, -s, s, c
+        rz[..., 2, 2] = rz[..., 3, 3] = 1.0
+        out = out @ placements[i] @ rz
+    return out @ arm.flange_mm()
+
+
+def check_dh_against_urdf(desc, samples: int = 12, tol_mm: float = 1e-3) -> None:
+    """Raise :class:`RobotError` when a side file's DH table and its URDF put the flange apart
+    (position beyond ``tol_mm`` or orientation beyond 1e-6 rad at random axes in the ranges)."""
+    axes = np.random.default_rng(0).uniform(desc.axis_min_deg, desc.axis_max_deg, (samples, 6))
+    dh, urdf = dh_flange_matrices(desc, axes), urdf_flange_matrices(desc, axes)
+    dist = np.linalg.norm(dh[:, :3, 3] - urdf[:, :3, 3], axis=1)
+    turn = np.abs(dh[:, :3, :3] - urdf[:, :3, :3]).max(axis=(1, 2))
+    worst = int(np.argmax(dist / tol_mm + turn / 1e-6))
+    if dist[worst] > tol_mm or turn[worst] > 1e-6:
+        raise RobotError(
+            f"{desc.path}: the [kinematics] DH table and the URDF disagree: at {format_axes(axes[worst])} "
+            f"the flanges are {dist[worst]:.3f} mm apart (rotation entries differ by {turn[worst]:.2g}); "
+            "check the DH table and its sign/offset_deg against the URDF"
+        )
