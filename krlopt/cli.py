@@ -20,6 +20,24 @@ from .errors import KrlError
 EXIT_OK, EXIT_PARTIAL, EXIT_USAGE = 0, 1, 2
 EXIT_INTERRUPTED = 130  # 128 + SIGINT
 
+# The docs page of each command (its --help ends with a pointer to it); one place for all of
+# them. A command without an entry points at the generated reference.
+DOCS_PAGES = {
+    "scan": "docs/flow.md",
+    "optimize": "docs/optimize.md",
+    "diff": "docs/review.md",
+    "review": "docs/review.md",
+    "simulate": "docs/motion.md",
+    "fk": "docs/cli.md",
+    "ik": "docs/cli.md",
+    "fleet": "docs/fleet.md",
+    "measure": "docs/validation.md",
+    "calibrate": "docs/calibration.md",
+    "check": "docs/commissioning.md",
+    "revert": "docs/commissioning.md",
+}
+DOCS_DEFAULT = "docs/cli.md"
+
 
 class KrlGroup(click.Group):
     """The command group; turns :class:`KrlError` into :class:`CommandError` for every command,
@@ -32,7 +50,8 @@ class KrlGroup(click.Group):
             raise CommandError(str(exc)) from None
 
 
-@click.group(cls=KrlGroup, context_settings={"help_option_names": ["-h", "--help"]})
+@click.group(cls=KrlGroup, context_settings={"help_option_names": ["-h", "--help"]},
+             epilog="Docs: README.md (start here), docs/cli.md (every command and option).")
 @click.version_option(__version__, prog_name="krlopt")
 def cli() -> None:
     """Energy-optimal via points for KUKA KRL PTP moves, without costing cycle time.
@@ -56,6 +75,15 @@ for _command in (
     measure.command,
 ):
     cli.add_command(_command)
+
+
+def docs_page(name: str) -> str:
+    """The docs page a command's ``--help`` points at (:data:`DOCS_PAGES`)."""
+    return DOCS_PAGES.get(name, DOCS_DEFAULT)
+
+
+for _name, _command in cli.commands.items():
+    _command.epilog = "\n\n".join(x for x in (_command.epilog, f"Docs: {docs_page(_name)}") if x)
 
 
 def main(argv: list[str] | None = None) -> None:
