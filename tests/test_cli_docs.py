@@ -2,15 +2,14 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 from click.testing import CliRunner
 
 from krlopt.cli import DOCS_PAGES, cli, docs_page
+from tools.doc_runs import PAGES_FROM_OTHER_BRANCHES
 from tools.make_cli_docs import PAGE, ROOT, render
-
-# Pages other branches of this wave write (robust optimiser, trace/calibration, fixes): a
-# pointer at one of them may stand before its branch is merged. Drop a name once it is in docs/.
-DELIVERED_ELSEWHERE = {"docs/review.md", "docs/commissioning.md", "docs/calibration.md"}
 
 
 def test_cli_page_is_a_fresh_generation():
@@ -34,7 +33,8 @@ def test_help_ends_with_its_docs_page(name):
     assert result.exit_code == 0
     page = docs_page(name)
     assert result.output.rstrip().endswith(f"Docs: {page}")
-    assert (ROOT / page).is_file() or page in DELIVERED_ELSEWHERE, f"{name} points at a missing {page}"
+    assert (ROOT / page).is_file() or Path(page).name in PAGES_FROM_OTHER_BRANCHES, (
+        f"{name} points at a missing {page}")
 
 
 def test_group_help_points_at_the_readme_and_the_reference():

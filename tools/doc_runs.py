@@ -24,6 +24,10 @@ ROOT = Path(__file__).resolve().parents[1]
 SHARED = Path(os.environ.get("KRLOPT_SHARED", ROOT.parent / "shared"))
 REL_TOL = 0.002  # numbers agree within 0.2 %, decimals also within one unit of their last digit
 TIMEOUT_S = 600
+# Pages the other branches of this wave write; a link to one may stand before that branch is
+# merged. Drop a name once the page is in docs/.
+PAGES_FROM_OTHER_BRANCHES = {"robust.md", "motion-variants.md", "commissioning.md", "calibration.md",
+                             "project-file.md", "review.md"}
 _SKIP = re.compile(r"<!--\s*not checked:\s*(.+?)\s*-->")
 _NUMBER = re.compile(r"[-+]?\d[\d,]*(?:\.\d+)?(?:[eE][-+]?\d+)?")
 
