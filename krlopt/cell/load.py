@@ -1,6 +1,6 @@
 """Read a ``cell.toml`` into a :class:`~.model.Cell`; errors name the file, line and column.
 
-The format (README, section "The cell")::
+The format (docs/cell.md)::
 
     clearance_mm = 50                  # default 50
     [tool]

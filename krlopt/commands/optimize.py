@@ -41,7 +41,7 @@ from ._common import dynamics_options, finite, json_dumps, motion_options
               help="Run on a Dask distributed cluster (e.g. tcp://host:8786).")
 @click.option("--cell", "cell_path", type=click.Path(path_type=Path, dir_okay=False), default=None,
               metavar="CELL.toml",
-              help="The robot cell: obstacles, workspaces, clearance_mm (README, \"The cell\").")
+              help="The robot cell: obstacles, workspaces, clearance_mm (docs/cell.md).")
 @click.option("--report", "report_path", type=click.Path(path_type=Path), default=None,
               help="Write the per-move potential CSV here.")
 @click.option("--dry-run", is_flag=True, help="Compute and report, write no programs.")

@@ -22,7 +22,7 @@ from ._common import dynamics_options, motion_options
               help="Time budgets [s beyond the original] of each move's time-energy curve ('' for none).")
 @click.option("--cell", "cell_path", type=click.Path(path_type=Path, dir_okay=False), default=None,
               metavar="CELL.toml",
-              help="The robot cell: obstacles, workspaces, clearance_mm (README, \"The cell\").")
+              help="The robot cell: obstacles, workspaces, clearance_mm (docs/cell.md).")
 def command(orig: Path, out: Path, page: Path, robot, inertia, model, energy_model, motion, time_tolerance,
             slack_s, no_compensation, no_friction, tradeoff_text, cell_path) -> None:
     """Write a review page of the via points krlopt put into OUT (compared with ORIG).
