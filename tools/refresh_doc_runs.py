@@ -4,9 +4,10 @@
     python tools/refresh_doc_runs.py --check    # only list the runs that differ (exit 1)
     python tools/refresh_doc_runs.py docs/energy.md   # one page
 
-A block with a ``...`` elision is not rewritten (the elision is a choice of the page's author):
-it is listed for a hand edit when it no longer matches. Blocks marked ``<!-- not checked -->``
-and blocks needing an absent ../shared are left alone.
+A block that shows only the first lines of a run and then ``...`` gets the run's first lines
+again; one elided in the middle is listed for a hand edit (where to cut is the author's
+choice). Blocks marked ``<!-- not checked -->`` and blocks needing an absent ../shared are
+left alone.
 """
 
 from __future__ import annotations
@@ -32,12 +33,17 @@ def refresh(page: Path, session: Session, check: bool) -> list[str]:
         if compare(run.expected, stdout) is None:
             continue
         notes.append(f"{run.name}: {run.command}")
-        if check or any(x.strip() == "..." for x in run.expected):
-            if not check:
-                notes[-1] += "  (elided block: edit by hand)"
+        if check:
             continue
         start, end = run.out_lines
-        lines[start:end] = stdout.rstrip("\n").split("\n")
+        new = stdout.rstrip("\n").split("\n")
+        elided = [i for i, x in enumerate(run.expected) if x.strip() == "..."]
+        if elided == [len(run.expected) - 1]:  # a head and `...`: the head is the first lines
+            new = new[:len(run.expected) - 1] + [run.expected[-1]]
+        elif elided:
+            notes[-1] += "  (elided in the middle: edit by hand)"
+            continue
+        lines[start:end] = new
         changed = True
     if changed:
         from krlopt.emit.write import write_atomic
