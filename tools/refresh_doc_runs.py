@@ -4,10 +4,10 @@
     python tools/refresh_doc_runs.py --check    # only list the runs that differ (exit 1)
     python tools/refresh_doc_runs.py docs/energy.md   # one page
 
-A block that shows only the first lines of a run and then ``...`` gets the run's first lines
-again; one elided in the middle is listed for a hand edit (where to cut is the author's
-choice). Blocks marked ``<!-- not checked -->`` and blocks needing an absent ../shared are
-left alone.
+A block that shows only a run's first lines and then ``...`` gets the new first lines (one
+showing ``...`` and the last lines, the new last lines); one elided in the middle is listed
+for a hand edit (where to cut is the author's choice). Blocks marked
+``<!-- not checked -->`` and blocks needing an absent ../shared are left alone.
 """
 
 from __future__ import annotations
@@ -40,6 +40,8 @@ def refresh(page: Path, session: Session, check: bool) -> list[str]:
         elided = [i for i, x in enumerate(run.expected) if x.strip() == "..."]
         if elided == [len(run.expected) - 1]:  # a head and `...`: the head is the first lines
             new = new[:len(run.expected) - 1] + [run.expected[-1]]
+        elif elided == [0]:  # `...` and a tail: the tail is the last lines
+            new = [run.expected[0]] + new[len(new) - (len(run.expected) - 1):]
         elif elided:
             notes[-1] += "  (elided in the middle: edit by hand)"
             continue
