@@ -147,7 +147,7 @@ def line_differs(want: str, got: str) -> str | None:
 def compare(expected: tuple[str, ...], stdout: str) -> str | None:
     """None when the output matches the page's lines (``...`` = any lines), else the first
     difference."""
-    got = [line for line in stdout.rstrip("\n").split("\n")]
+    got = stdout.rstrip("\n").split("\n")
     chunks: list[list[str]] = [[]]
     for line in expected:
         if line.strip() == "...":
