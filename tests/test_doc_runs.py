@@ -1,7 +1,8 @@
 """The runs README.md and docs/ quote (``$ krlopt ...`` blocks) print what the pages say.
 
-Numbers within 0.2 % or one unit of their last digit, the text between them exactly; see
-``tools/doc_runs.py``. When a figure changes on purpose: ``python tools/refresh_doc_runs.py``.
+Numbers within 0.2 % (decimals also within one unit of their last digit), the text between
+them exactly; see ``tools/doc_runs.py``. When a figure changes on purpose:
+``python tools/refresh_doc_runs.py``.
 """
 
 from __future__ import annotations
