@@ -69,6 +69,7 @@ import ruckig
 from numba import njit
 from scipy.signal import lfilter
 
+from ..errors import RobotError
 from .base import SampledMotion
 
 _PIECES = 9  # per ruckig plan and axis: 2 brake pieces + 7 constant-jerk phases
@@ -107,57 +108,100 @@ BLENDS = ("replan", "superpose")
 ACCELERATIONS = ("torque_directional", "torque", "torque_rotor", "planning")
 
 
+# every key [motion] may hold ("variant": the [[motion.variant]] list, krlopt.motion.variants)
+MOTION_KEYS = ("jerk_deg_s3", "setpoint_filter", "setpoint_filter_s", "standstill_tolerance_deg",
+               "apo_dis_ptp_deg", "blend_not_before", "blend", "acceleration", "acceleration_cap_deg_s2",
+               "acc_torque_share", "thesis_timing_power_share")
+
+
+class MotionDataError(RobotError, ValueError):
+    """A robot description's [motion] data is missing or invalid (names the file and the key)."""
+
+
 def _vec6(table: dict, key: str, desc) -> np.ndarray:
     if key not in table:
-        raise ValueError(f"{desc.path}: [motion] {key} is missing (the controller motion model needs it)")
-    v = np.asarray(table[key], dtype=float)
+        raise MotionDataError(f"{desc.path}: [motion] {key} is missing (the controller motion needs it)")
+    try:
+        v = np.asarray(table[key], dtype=float)
+    except (TypeError, ValueError):
+        v = np.full(0, np.nan)  # not numbers: the message below
     v = np.broadcast_to(v, (6,)).copy() if v.ndim == 0 else v
     if v.shape != (6,) or not np.all(np.isfinite(v)) or np.any(v <= 0):
-        raise ValueError(f"{desc.path}: [motion] {key} must be 6 positive numbers, got {table[key]!r}")
+        raise MotionDataError(f"{desc.path}: [motion] {key} must be 6 positive numbers, got {table[key]!r}")
     return v
+
+
+def _number(table: dict, key: str, default, desc) -> float:
+    value = table.get(key, default)
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise MotionDataError(f"{desc.path}: [motion] {key} must be a number, got {value!r}")
+    return float(value)
+
+
+def _word(table: dict, key: str, default: str, allowed: tuple, desc) -> str:
+    value = table.get(key, default)
+    if value not in allowed:
+        raise MotionDataError(f"{desc.path}: [motion] {key} must be one of {allowed}, got {value!r}")
+    return str(value)
 
 
 def motion_parameters(desc) -> MotionParameters:
     """The model's parameters from ``desc.raw["motion"]`` and the description's limits.
 
     The one place they are read (never cached by robot name: a machine-data overlay may change
-    them on a description).
+    them on a description). Missing or invalid data: :class:`MotionDataError` naming the file
+    and the key.
     """
     table = desc.raw.get("motion")
     if table is None:
-        raise ValueError(f"{desc.path}: no [motion] section: the controller motion model needs "
-                         "jerk_deg_s3, setpoint_filter_s, apo_dis_ptp_deg and acc_torque_share")
-    share = float(table.get("acc_torque_share", 0.0))
-    filt = float(table.get("setpoint_filter_s", 0.0))
-    half = float(table.get("blend_not_before", 0.5))
+        raise MotionDataError(f"{desc.path}: no [motion] section: the controller motion model needs "
+                              "jerk_deg_s3, setpoint_filter_s, apo_dis_ptp_deg and acc_torque_share")
+    if not isinstance(table, dict):
+        raise MotionDataError(f"{desc.path}: [motion] must be a table")
+    unknown = sorted(set(table) - set(MOTION_KEYS) - {"variant"})
+    if unknown:
+        raise MotionDataError(f"{desc.path}: [motion] unknown key(s) {', '.join(unknown)} "
+                              f"(known: {', '.join(MOTION_KEYS)}, variant)")
+    if "acc_torque_share" not in table:
+        raise MotionDataError(f"{desc.path}: [motion] acc_torque_share is missing (the calibrated share "
+                              "of torque_nm the accelerations may use)")
+    share = _number(table, "acc_torque_share", None, desc)
+    filt = _number(table, "setpoint_filter_s", 0.0, desc)
+    half = _number(table, "blend_not_before", 0.5, desc)
+    tol = _number(table, "standstill_tolerance_deg", 0.01, desc)
     if not (0 < share <= 1.0):
-        raise ValueError(f"{desc.path}: [motion] acc_torque_share must be in (0, 1], got {share!r}")
+        raise MotionDataError(f"{desc.path}: [motion] acc_torque_share must be in (0, 1], got {share!r}")
     if not (0 <= filt < 5.0):
-        raise ValueError(f"{desc.path}: [motion] setpoint_filter_s must be in [0, 5) s, got {filt!r}")
+        raise MotionDataError(f"{desc.path}: [motion] setpoint_filter_s must be in [0, 5) s, got {filt!r}")
     if not (0 <= half < 1.0):
-        raise ValueError(f"{desc.path}: [motion] blend_not_before must be in [0, 1), got {half!r}")
-    kind = str(table.get("setpoint_filter", "moving_average"))
-    blend = str(table.get("blend", "superpose"))
-    tol = float(table.get("standstill_tolerance_deg", 0.01))
-    if kind not in FILTERS:
-        raise ValueError(f"{desc.path}: [motion] setpoint_filter must be one of {FILTERS}, got {kind!r}")
-    if blend not in BLENDS:
-        raise ValueError(f"{desc.path}: [motion] blend must be one of {BLENDS}, got {blend!r}")
-    accel = str(table.get("acceleration", "torque"))
-    if accel not in ACCELERATIONS:
-        raise ValueError(f"{desc.path}: [motion] acceleration must be one of {ACCELERATIONS}, got {accel!r}")
+        raise MotionDataError(f"{desc.path}: [motion] blend_not_before must be in [0, 1), got {half!r}")
+    if not (tol > 0):
+        raise MotionDataError(f"{desc.path}: [motion] standstill_tolerance_deg must be positive, got {tol!r}")
+    if "thesis_timing_power_share" in table:
+        timing = _number(table, "thesis_timing_power_share", None, desc)
+        if not (0 < timing < 1):
+            raise MotionDataError(f"{desc.path}: [motion] thesis_timing_power_share must be in (0, 1), "
+                                  f"got {timing!r}")
+    kind = _word(table, "setpoint_filter", "moving_average", FILTERS, desc)
+    blend = _word(table, "blend", "superpose", BLENDS, desc)
+    accel = _word(table, "acceleration", "torque", ACCELERATIONS, desc)
     rotor = ratio = None
     if accel == "torque_rotor":
-        rotor = np.asarray(desc.raw["drives"]["rotor_inertia_kgm2"], dtype=float)
+        drives = desc.raw.get("drives", {})
+        if "rotor_inertia_kgm2" not in drives or desc.gear_ratio is None:
+            raise MotionDataError(f"{desc.path}: [motion] acceleration = \"torque_rotor\" needs [drives] "
+                                  "rotor_inertia_kgm2 and [gears] ratio")
+        rotor = np.asarray(drives["rotor_inertia_kgm2"], dtype=float)
         ratio = np.abs(np.asarray(desc.gear_ratio, dtype=float))
     cap = table.get("acceleration_cap_deg_s2")
     if cap is not None:
-        cap = np.broadcast_to(np.asarray(cap, dtype=float), (6,)).copy()
+        try:
+            cap = np.broadcast_to(np.asarray(cap, dtype=float), (6,)).copy()
+        except (TypeError, ValueError):
+            cap = np.full(6, np.nan)  # the message below
         if np.any(np.isnan(cap)) or np.any(cap <= 0):
-            raise ValueError(f"{desc.path}: [motion] acceleration_cap_deg_s2 must be 6 positive numbers "
-                             f"(inf: no cap), got {table['acceleration_cap_deg_s2']!r}")
-    if not (tol > 0):
-        raise ValueError(f"{desc.path}: [motion] standstill_tolerance_deg must be positive, got {tol!r}")
+            raise MotionDataError(f"{desc.path}: [motion] acceleration_cap_deg_s2 must be 6 positive numbers "
+                                  f"(inf: no cap), got {table['acceleration_cap_deg_s2']!r}")
     return MotionParameters(
         speed_deg_s=np.asarray(desc.speed_deg_s, dtype=float),
         jerk_deg_s3=_vec6(table, "jerk_deg_s3", desc),

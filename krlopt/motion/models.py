@@ -32,11 +32,15 @@ def motion_model(name: str, duration_s: float | None = None):
 
 
 def has_motion_data(desc) -> bool:
-    """Whether the robot description has what the controller's motion needs (its [motion] data)."""
+    """Whether the robot description has [motion] data for the controller's motion.
+
+    A description without a [motion] table has none (the caller falls back to the polynomial);
+    one WITH a table that is invalid raises :class:`~krlopt.motion.controller.MotionDataError`
+    naming the file and the key (a typo must not silently change the motion model).
+    """
     from .controller import motion_parameters
 
-    try:
-        motion_parameters(desc)
-    except (ValueError, KeyError):
+    if "motion" not in (getattr(desc, "raw", None) or {}):
         return False
+    motion_parameters(desc)
     return True

@@ -1,0 +1,113 @@
+"""Controller variants as data (krlopt/motion/variants.py, [[motion.variant]] of the description)."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from krlopt.motion.controller import ControllerMotion, MotionDataError, motion_parameters
+from krlopt.motion.models import has_motion_data
+from krlopt.motion.variants import motion_variants
+from krlopt.robot.description import load_robot
+from krlopt.robot.dynamics import build_dynamics
+from krlopt.robot.friction import load_friction
+
+
+def _with_motion(desc, **changes):
+    return dataclasses.replace(desc, raw={**desc.raw, "motion": {**desc.raw["motion"], **changes}})
+
+
+def _with_variants(desc, *entries):
+    return _with_motion(desc, variant=list(entries))
+
+
+def test_default_first_and_the_description_itself():
+    desc = load_robot()
+    variants = motion_variants(desc)
+    assert variants[0].name == "default" and variants[0].desc is desc
+    names = [v.name for v in variants]
+    assert len(set(names)) == len(names)
+    assert {"torque_directional", "wrist_capped"} <= set(names)
+    assert motion_variants(desc) == variants  # the same objects: build_dynamics' cache hits
+    assert all(a.desc is b.desc for a, b in zip(motion_variants(desc), variants, strict=True))
+
+
+def test_a_description_without_variants_gives_default_only():
+    desc = load_robot()
+    plain = _with_motion(desc)
+    plain.raw["motion"] = {k: v for k, v in desc.raw["motion"].items() if k != "variant"}
+    (only,) = motion_variants(plain)
+    assert only.name == "default" and only.desc is plain
+
+
+def test_names_pick_a_subset_default_first_and_unknown_names_are_listed():
+    desc = load_robot()
+    picked = motion_variants(desc, ["wrist_capped"])
+    assert [v.name for v in picked] == ["default", "wrist_capped"]
+    with pytest.raises(ValueError, match=r"'nonesuch'.*known: default, .*wrist_capped"):
+        motion_variants(desc, ["nonesuch"])
+
+
+def test_a_variant_runs_unchanged_through_build_dynamics_and_the_controller():
+    desc = load_robot()
+    capped = next(v for v in motion_variants(desc) if v.name == "wrist_capped")
+    par = motion_parameters(capped.desc)
+    assert np.array_equal(par.acceleration_cap_deg_s2[3:], [260.0, 260.0, 400.0])
+    assert par.acc_torque_share == capped.desc.raw["motion"]["acc_torque_share"]
+    assert "variant" not in capped.desc.raw["motion"]
+    dyn, nominal = build_dynamics(capped.desc, friction=False), build_dynamics(desc, friction=False)
+    assert dyn.desc is capped.desc and nominal.desc is desc  # the cache is per description object
+    start = np.zeros(6) + [0, -90, 90, 0, 0, 0]
+    end = start + [0, 0, 0, 90, 0, 0]  # a wrist-led move: the cap bites
+    from krlopt.motion.base import PtpSegment
+
+    t_cap = ControllerMotion().run(dyn, start, [PtpSegment(end)]).duration_s
+    t_nom = ControllerMotion().run(nominal, start, [PtpSegment(end)]).duration_s
+    assert t_cap > t_nom + 0.1
+
+
+def test_friction_scale_scales_every_friction_term():
+    desc = load_robot()
+    v = motion_variants(_with_variants(desc, {"name": "wet", "source": "test", "friction_scale": 1.25}))[1]
+    base, wet = load_friction(desc), load_friction(v.desc)
+    assert np.allclose(wet.coulomb_nm, 1.25 * base.coulomb_nm)
+    assert np.allclose(wet.viscous_nms, 1.25 * base.viscous_nms)
+    assert np.array_equal(wet.stribeck_rad_s, base.stribeck_rad_s)
+    assert "variant wet" in wet.source
+
+
+@pytest.mark.parametrize(("entry", "says"), [
+    ({"name": "bad", "source": "s", "acc_torque_share": 1.5}, r"'bad'.*acc_torque_share"),
+    ({"name": "bad", "source": "s", "blend": "morph"}, r"'bad'.*blend"),
+    ({"name": "bad", "source": "s", "acceleration_cap": [1] * 6}, r"'bad'.*unknown key.*acceleration_cap"),
+    ({"name": "bad"}, r"'bad'.*source"),
+    ({"source": "s"}, r"number 1.*name"),
+    ({"name": "bad", "source": "s", "friction_scale": -1}, r"'bad'.*friction_scale"),
+    ({"name": "default", "source": "s", "blend": "replan"}, r"'default'.*only a source"),
+])
+def test_a_bad_variant_is_an_error_naming_the_file_and_the_variant(entry, says):
+    desc = _with_variants(load_robot(), entry)
+    with pytest.raises(MotionDataError, match=says) as err:
+        motion_variants(desc)
+    assert str(desc.path) in str(err.value)
+
+
+def test_two_variants_with_one_name_are_an_error():
+    entry = {"name": "twice", "source": "s"}
+    with pytest.raises(MotionDataError, match="'twice'.*twice"):
+        motion_variants(_with_variants(load_robot(), entry, entry))
+
+
+# #24 defect 4b: an invalid [motion] table fell back to the polynomial as "has no [motion] data"
+def test_an_invalid_motion_table_is_an_error_not_a_fallback():
+    desc = load_robot()
+    bad = _with_motion(desc, acc_torque_share=1.5)
+    with pytest.raises(MotionDataError, match=r"kr210-r2700-2.toml: \[motion\] acc_torque_share"):
+        has_motion_data(bad)
+    with pytest.raises(MotionDataError, match=r"\[motion\] unknown key.*acc_torque_shar\b"):
+        has_motion_data(_with_motion(desc, acc_torque_shar=0.4))
+    with pytest.raises(MotionDataError, match=r"\[motion\] acc_torque_share must be a number"):
+        has_motion_data(_with_motion(desc, acc_torque_share="0.4"))
+    assert has_motion_data(desc)
+    none = dataclasses.replace(desc, raw={k: v for k, v in desc.raw.items() if k != "motion"})
+    assert has_motion_data(none) is False  # only a description without [motion] falls back
