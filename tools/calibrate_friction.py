@@ -113,11 +113,9 @@ def calibrate(motion: str = "polynomial", viscous_ratio: float = 1.0, model=None
         return Friction(c * tau_max, r * c * tau_max / w_max, np.zeros(6), np.full(6, 0.05), SIGN_SPEED,
                         "tools/calibrate_friction.py")
 
-    def energies(fr):
-        out = []
-        for (_, qd, _, dt, _), tau in zip(states, rigid_tau, strict=True):
-            out.append(dc_bus((tau + fr.torque(qd)) * qd, dt))
-        return np.array(out)
+    def energies(fr):  # friction after the RNEA (Dynamics.with_friction): no model build per trial
+        wet = rigid.with_friction(fr)
+        return np.array([dc_bus(wet.torques(q, qd, qdd) * qd, dt) for q, qd, qdd, dt, _ in states])
 
     def fit(r):
         def residuals(x):

@@ -26,6 +26,7 @@ Implementation (``benchmarks/bench_dynamics.py``, 301 samples, shared 2-core box
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -247,6 +248,14 @@ class Dynamics:
             tau = self.kernel(q.T, qd.T, qdd.T).T
         return tau if self.friction is None else tau + self.friction.torque(qd)
 
+    def with_friction(self, friction: Friction | None) -> Dynamics:
+        """The same arm with other joint friction (None: rigid), sharing the models and kernels:
+        friction is a term added after the RNEA (tau + tau_f(qd)), so a friction fit or a
+        friction variant costs no model build (rigid model only)."""
+        if friction is not None and self.variant != "rigid":
+            raise RobotError("joint friction exists for the rigid model only")
+        return dataclasses.replace(self, friction=friction)
+
     def friction_torques(self, qd) -> np.ndarray:
         """The friction part (N, 6) [Nm] of :meth:`torques` (zeros without friction)."""
         qd = np.asarray(qd, dtype=float)
@@ -432,12 +441,24 @@ def build_dynamics(
     fric = load_friction(desc) if friction and model == "rigid" else None
     # keyed by the description object (load_robot caches one per file; the cached Dynamics holds
     # it, so its id stays unique): another object with the same path and name but other contents
-    # (dataclasses.replace, a caller's own) must not get this one's model, limits or mapping
-    key = (id(desc), inert.name, _payload_key(payload), bool(compensation), model,
-           None if fric is None else fric.key())
+    # (dataclasses.replace, a caller's own) must not get this one's model, limits or mapping.
+    # The models are built once per (description, set, payload, compensation, model); friction
+    # is applied after the RNEA (Dynamics.with_friction) and needs no build of its own
+    core_key = (id(desc), inert.name, _payload_key(payload), bool(compensation), model)
+    key = core_key + (None if fric is None else fric.key(),)
     hit = _CACHE.get(key)
     if hit is not None and hit.desc is desc:
         return hit
+    core = _CACHE.get(core_key)
+    if core is None or core.desc is not desc:
+        core = _CACHE[core_key] = _build_core(desc, inert, payload, compensation, model)
+    dyn = core if fric is None else core.with_friction(fric)
+    _CACHE[key] = dyn
+    return dyn
+
+
+def _build_core(desc, inert, payload, compensation: bool, model: str) -> Dynamics:
+    """The frictionless :class:`Dynamics`: Pinocchio models and the kernels."""
     pin_model = build_model(desc, inert, load_inertia(payload, desc) if payload is not None else None)
     comp_model = None
     if compensation and desc.compensation_axis is not None:
@@ -454,6 +475,4 @@ def build_dynamics(
         from .thesis2023 import thesis_kernel
 
         kernel = thesis_kernel(desc, inert, compensation)
-    dyn = Dynamics(desc, pin_model, model, bool(compensation), kernel, comp_model, fast, fric)
-    _CACHE[key] = dyn
-    return dyn
+    return Dynamics(desc, pin_model, model, bool(compensation), kernel, comp_model, fast, None)

@@ -118,3 +118,27 @@ def test_bad_friction_section_is_a_robot_error_naming_the_file(extra, message):
 
     with pytest.raises(RobotError, match=r"my-robot\.toml: \[friction\] " + re.escape(message)):
         load_friction(Desc())
+
+
+# #24 seam: friction is a term after the RNEA with its parameters passed in (interface I2)
+def test_with_friction_is_the_rigid_torque_plus_the_friction_and_builds_no_model():
+    import dataclasses
+
+    from krlopt.robot.dynamics import build_dynamics
+    from krlopt.robot.friction import Friction
+
+    rigid = build_dynamics(friction=False)
+    fr = Friction(np.full(6, 30.0), np.full(6, 5.0), np.zeros(6), np.full(6, 0.05))
+    wet = rigid.with_friction(fr)
+    assert wet.model is rigid.model and wet.fast is rigid.fast and wet.friction is fr
+    rng = np.random.default_rng(7)
+    q, qd, qdd = (rng.uniform(-1, 1, (20, 6)) for _ in range(3))
+    assert np.allclose(wet.torques(q, qd, qdd), rigid.torques(q, qd, qdd) + fr.torque(qd), atol=1e-9)
+    assert wet.with_friction(None).friction is None and rigid.friction is None  # rigid unchanged
+    # build_dynamics: another [friction] on the same description object reuses the built models
+    desc = rigid.desc
+    other = dataclasses.replace(desc, raw={**desc.raw, "friction": {
+        **desc.raw["friction"], "coulomb_nm": [2 * x for x in desc.raw["friction"]["coulomb_nm"]]}})
+    a, b = build_dynamics(other, friction=False), build_dynamics(other)
+    assert b.model is a.model and b.friction is not None
+    assert np.allclose(b.friction.coulomb_nm, 2 * build_dynamics(desc).friction.coulomb_nm)
