@@ -1,6 +1,12 @@
 """Which structure of the executed-motion model explains the thesis' measurements (re-runnable).
 
     python tools/study_controller_model.py [--quick]
+    python tools/study_controller_model.py --variants [NAME ...]
+
+``--variants`` re-calibrates the robot description's controller variants ([[motion.variant]],
+docs/motion-variants.md) on the measured original, checks each against the membership rule and
+prints the toml lines of their constants (acc_torque_share, thesis_timing_power_share,
+friction_scale).
 
 For each structural variant of :class:`krlopt.motion.controller.ControllerMotion` (setpoint
 filter form and length, blend scheme, switch rule) the one free constant ``acc_torque_share`` is
@@ -44,7 +50,10 @@ import calibrate_friction as cf  # noqa: E402
 
 from krlopt.motion.base import Approximation, PolynomialMotion, PtpSegment  # noqa: E402
 from krlopt.motion.controller import ControllerMotion, motion_parameters, power_timed_duration  # noqa: E402
+from krlopt.motion.energy import dc_bus  # noqa: E402
+from krlopt.motion.variants import motion_variants  # noqa: E402
 from krlopt.robot.dynamics import build_dynamics  # noqa: E402
+from krlopt.robot.friction import load_friction  # noqa: E402
 
 START, HOME, ADJUSTED = cf.START, cf.END, cf.ADJUSTED
 MEASURED = np.array(cf.MEASURED_J)
@@ -149,13 +158,146 @@ def row(label, f) -> str:
             f"{f['saving_fit']:5.1f} {f['a2_peak']:5.1f}")
 
 
+# ------------------------------------------------ the controller variants of the description
+
+# The membership rule (docs/motion-variants.md, the toml's comment): a variant belongs to the set
+# when, with its constants calibrated on the measured original, it meets
+TOL_ORIGINAL_S = 0.03  # the original's power-timed 1.20 s within +-0.03 s (k makes it exact)
+TOL_ENERGY = 0.06  # each gear-side energy (2553 / 2254 J, with its friction) within +-6 %
+# the via program's extra time (power-timed): measured "about 0.2 s" (read 0.15-0.25 s) with both
+# moves' timing uncertain by 0.03 s: 0.09-0.31 s. Every member stays within (0, 0.31] s (none slower
+# than the measurement allows) and the SET's range contains +0.2 s; not every member reaches 0.09 s:
+# no torque-limited variant does (the README's strict xfail), and the set must span that miss
+DT_VIA_MAX_S = 0.31
+DT_VIA_SET = (0.09, 0.31)
+# Which second constant a variant's calibration fits on the two energies (the first, k, is always
+# the root of "original = 1.20 s power-timed"): "friction" = friction_scale at its own timing
+# threshold (default 6 %), "threshold" = thesis_timing_power_share at its own friction_scale.
+SECOND_CONSTANT = {"torque_directional": "threshold", "friction_plus_25": "threshold",
+                   "friction_minus_25": "threshold"}
+
+
+def _share_of(desc) -> float:
+    return float(desc.raw["motion"].get("thesis_timing_power_share", 0.06))
+
+
+def variant_figures(variant, base_friction, k: float, share: float, scale: float) -> dict:
+    """The figures of the membership rule for a variant at (k, timing share, friction scale)."""
+    desc = variant.desc
+    rigid = build_dynamics(desc, friction=False)
+    model = ControllerMotion(dataclasses.replace(motion_parameters(desc), acc_torque_share=k))
+    orig_fine = model.run(rigid, START, [PtpSegment(HOME)], step=0.001)
+    orig = model.run(rigid, START, [PtpSegment(HOME)])
+    via = model.run(rigid, START, [PtpSegment(ADJUSTED, approx=Approximation("cdis", 500.0)),
+                                   PtpSegment(HOME)])
+    wet = rigid.with_friction(None if base_friction is None else base_friction.scaled(scale, scale))
+    energy = np.array([dc_bus(wet.torques(*(np.radians(x) for x in (r.q, r.qd, r.qdd))) * np.radians(r.qd),
+                              r.energy_dt_s) for r in (orig, via)])
+    t0 = power_timed_duration(rigid, orig_fine, share)
+    dt = power_timed_duration(rigid, via, share) - power_timed_duration(rigid, orig, share)
+    residual = (energy - MEASURED) / MEASURED
+    member = bool(abs(t0 - 1.2) <= TOL_ORIGINAL_S and np.all(np.abs(residual) <= TOL_ENERGY)
+                  and 0.0 < dt <= DT_VIA_MAX_S)
+    return {"k": k, "share": share, "scale": scale, "t0": t0, "dt": dt, "energy": energy,
+            "residual": residual, "saving": 100 * (1 - energy[1] / energy[0]),
+            "standstill": (orig.duration_s, via.duration_s), "member": member}
+
+
+def calibrate_variant(variant, base_friction) -> dict:
+    """k (original = 1.20 s power-timed) and the variant's second constant (SECOND_CONSTANT) fitted
+    on the two measured energies; rounded as stored (k 4, share 3, scale 3 decimals)."""
+    from scipy.optimize import minimize_scalar
+
+    desc = variant.desc
+    rigid = build_dynamics(desc, friction=False)
+    params = motion_parameters(desc)
+    entry = next((e for e in desc_variants_raw(variant) if e.get("name") == variant.name), {})
+    scale = float(entry.get("friction_scale", 1.0))
+    share = _share_of(desc)
+
+    def k_of(thr: float) -> float:
+        def excess(k):
+            m = ControllerMotion(dataclasses.replace(params, acc_torque_share=k))
+            return power_timed_duration(rigid, m.run(rigid, START, [PtpSegment(HOME)], step=0.001), thr) - 1.2
+        return brentq(excess, 0.05, 1.0, xtol=1e-6)
+
+    def cost(k, thr, sc):
+        return float(np.sum(variant_figures(variant, base_friction, k, thr, sc)["residual"] ** 2))
+
+    if SECOND_CONSTANT.get(variant.name, "friction") == "threshold":
+        best = minimize_scalar(lambda thr: cost(k_of(thr), thr, scale), bounds=(0.01, 0.3),
+                               method="bounded", options={"xatol": 2e-4})
+        share = round(float(best.x), 3)
+        k = round(k_of(share), 4)
+    elif variant.name != "default":  # the default's friction is [friction] itself (scale 1)
+        k = round(k_of(share), 4)
+        best = minimize_scalar(lambda sc: cost(k, share, sc), bounds=(0.0, 3.0), method="bounded",
+                               options={"xatol": 1e-4})
+        scale = round(float(best.x), 3)
+    else:
+        k = round(k_of(share), 4)
+    return variant_figures(variant, base_friction, k, share, scale)
+
+
+def desc_variants_raw(variant) -> list[dict]:
+    """The [[motion.variant]] tables of the description a variant came from (its own desc has
+    none: its [motion] is already applied), read from the file."""
+    import tomllib
+
+    return tomllib.loads(Path(variant.desc.path).read_text(encoding="utf-8"))["motion"].get("variant", [])
+
+
+def print_variants(names=None) -> int:
+    from krlopt.robot.description import load_robot
+
+    desc = load_robot()
+    base = load_friction(desc)
+    print("measured: original 1.20 s power-timed, via program about +0.2 s, 2553 / 2254 J "
+          "gear-side with friction")
+    print(f"membership: original {1.2:.2f} +- {TOL_ORIGINAL_S} s, energies +-{100 * TOL_ENERGY:.0f} %, "
+          f"dt via in (0, {DT_VIA_MAX_S}] s; the set's dt range contains +{MEASURED_DT} s")
+    head = (f"{'variant':22s} {'k':>6s} {'thr':>5s} {'fric':>5s} {'t0':>6s} {'dt_via':>6s} {'E0':>7s} "
+            f"{'E1':>7s} {'res0%':>6s} {'res1%':>6s} {'sav%':>5s} {'stand0':>6s} {'stand1':>6s} member")
+    print(head)
+    print("-" * len(head))
+    rows = []
+    for v in motion_variants(desc, names):
+        f = calibrate_variant(v, base)
+        rows.append((v, f))
+        print(f"{v.name:22s} {f['k']:6.4f} {f['share']:5.3f} {f['scale']:5.3f} {f['t0']:6.3f} "
+              f"{f['dt']:+6.3f} {f['energy'][0]:7.1f} {f['energy'][1]:7.1f} {100 * f['residual'][0]:+6.1f} "
+              f"{100 * f['residual'][1]:+6.1f} {f['saving']:5.1f} {f['standstill'][0]:6.3f} "
+              f"{f['standstill'][1]:6.3f} {'yes' if f['member'] else 'NO'}")
+    dts = [f["dt"] for _, f in rows]
+    holds = min(dts) <= MEASURED_DT <= max(dts)
+    print(f"\nthe set's dt via range: {min(dts):+.3f} ... {max(dts):+.3f} s "
+          f"({'contains' if holds else 'does NOT contain'} the measured +{MEASURED_DT} s)")
+    print("\ntoml lines (robots/kr210-r2700-2.toml, [[motion.variant]]):")
+    for v, f in rows:
+        print(f"# {v.name}")
+        if v.name == "default":
+            print(f"acc_torque_share = {f['k']:.4f}   # in [motion]")
+            continue
+        print(f"acc_torque_share = {f['k']:.4f}")
+        if f["share"] != 0.06:
+            print(f"thesis_timing_power_share = {f['share']:.3f}")
+        if f["scale"] != 1.0:
+            print(f"friction_scale = {f['scale']:.3f}")
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="skip the filter-length sweep")
+    ap.add_argument("--variants", nargs="*", metavar="NAME",
+                    help="re-calibrate the description's controller variants (all, or those named) "
+                         "and print their toml lines")
     args = ap.parse_args(argv)
+    if args.variants is not None:
+        return print_variants(args.variants or None)
     dyn = build_dynamics(friction=False)
     desc = dyn.desc
-    print("measured: original 1.20 s, via program +0.2 s (0.12-0.28), 2553 / 2254 J gear-side incl. "
+    print("measured: original 1.20 s, via program about +0.2 s, 2553 / 2254 J gear-side incl. "
           "friction, saving 11.7 %")
     head = (f"{'variant | timing (k calibrated: original = 1.20 s)':72s} {'k':>6s} {'dt_via':>6s} "
             f"{'E0 rig':>7s} {'E1 rig':>7s} {'sav%':>5s} {'c_fric':>7s} {'res0%':>6s} {'res1%':>6s} "

@@ -5,12 +5,21 @@ import dataclasses
 import numpy as np
 import pytest
 
-from krlopt.motion.controller import ControllerMotion, MotionDataError, motion_parameters
+from krlopt.motion.base import Approximation, PtpSegment
+from krlopt.motion.controller import (
+    ControllerMotion,
+    MotionDataError,
+    motion_parameters,
+    power_timed_duration,
+)
+from krlopt.motion.energy import dc_bus
 from krlopt.motion.models import has_motion_data
 from krlopt.motion.variants import motion_variants
 from krlopt.robot.description import load_robot
 from krlopt.robot.dynamics import build_dynamics
 from krlopt.robot.friction import load_friction
+from tests.thesis import ADJUSTED, START
+from tests.thesis import END as HOME
 
 
 def _with_motion(desc, **changes):
@@ -59,8 +68,6 @@ def test_a_variant_runs_unchanged_through_build_dynamics_and_the_controller():
     assert dyn.desc is capped.desc and nominal.desc is desc  # the cache is per description object
     start = np.zeros(6) + [0, -90, 90, 0, 0, 0]
     end = start + [0, 0, 0, 90, 0, 0]  # a wrist-led move: the cap bites
-    from krlopt.motion.base import PtpSegment
-
     t_cap = ControllerMotion().run(dyn, start, [PtpSegment(end)]).duration_s
     t_nom = ControllerMotion().run(nominal, start, [PtpSegment(end)]).duration_s
     assert t_cap > t_nom + 0.1
@@ -111,3 +118,67 @@ def test_an_invalid_motion_table_is_an_error_not_a_fallback():
     assert has_motion_data(desc)
     none = dataclasses.replace(desc, raw={k: v for k, v in desc.raw.items() if k != "motion"})
     assert has_motion_data(none) is False  # only a description without [motion] falls back
+
+
+# ------------------------------------------------ each shipped variant's calibration and membership
+
+MEASURED_J = np.array([2553.0, 2254.0])  # thesis table 7.2, gear-side with friction
+VIA_PROGRAM = [PtpSegment(ADJUSTED, approx=Approximation("cdis", 500.0)), PtpSegment(HOME)]
+REQUIRED = {"default", "torque_directional", "wrist_capped", "planning_accelerations", "replan",
+            "first_order", "friction_plus_25", "friction_minus_25"}  # issue 25 item 1
+
+
+def _figures(variant):
+    """Original's power-timed duration (fine grid), the via program's extra time and both
+    gear-side energies with the variant's friction, computed here from the library alone."""
+    rigid, wet = build_dynamics(variant.desc, friction=False), build_dynamics(variant.desc)
+    share = variant.desc.raw["motion"].get("thesis_timing_power_share", 0.06)
+    model = ControllerMotion()
+    fine = model.run(rigid, START, [PtpSegment(HOME)], step=0.001)
+    runs = [model.run(rigid, START, [PtpSegment(HOME)]),
+            model.run(rigid, START, VIA_PROGRAM)]
+    energy = np.array([dc_bus(wet.torques(np.radians(r.q), np.radians(r.qd), np.radians(r.qdd))
+                              * np.radians(r.qd), r.energy_dt_s) for r in runs])
+    dt = power_timed_duration(rigid, runs[1], share) - power_timed_duration(rigid, runs[0], share)
+    return power_timed_duration(rigid, fine, share), dt, energy
+
+
+def test_the_set_covers_what_the_public_facts_leave_open():
+    assert REQUIRED <= {v.name for v in motion_variants(load_robot())}
+
+
+@pytest.fixture(scope="module")
+def figures():
+    return {v.name: _figures(v) for v in motion_variants(load_robot())}
+
+
+@pytest.mark.parametrize("name", sorted(REQUIRED))
+def test_each_variant_is_calibrated_on_the_measured_original_and_is_a_member(figures, name):
+    t0, dt, energy = figures[name]
+    assert t0 == pytest.approx(1.20, abs=0.005)  # its own k: calibrated (membership: +-0.03 s)
+    assert np.all(np.abs(energy / MEASURED_J - 1) <= 0.06)  # each energy within +-6 %
+    assert 0.0 < dt <= 0.31 + 1e-9  # the via program longer, not beyond the measurement's bound
+
+
+def test_the_sets_via_time_contains_the_measured_0_2_s(figures):
+    dts = [dt for _, dt, _ in figures.values()]
+    assert min(dts) < 0.2 <= max(dts)
+    assert figures["wrist_capped"][1] == pytest.approx(0.20, abs=0.01)  # the study's +0.200 s
+
+
+def test_a_variants_k_is_the_root_of_its_calibration():
+    """k re-derived here (brentq on the original's power-timed 1.20 s) for one variant of each
+    second constant: the stored constants are the calibration's, not hand-set."""
+    from scipy.optimize import brentq
+
+    for v in motion_variants(load_robot(), ["wrist_capped", "friction_plus_25"])[1:]:
+        rigid = build_dynamics(v.desc, friction=False)
+        par = motion_parameters(v.desc)
+        share = v.desc.raw["motion"].get("thesis_timing_power_share", 0.06)
+
+        def excess(k, par=par, rigid=rigid, share=share):
+            m = ControllerMotion(dataclasses.replace(par, acc_torque_share=k))
+            run = m.run(rigid, START, [PtpSegment(HOME)], step=0.001)
+            return power_timed_duration(rigid, run, share) - 1.2
+
+        assert brentq(excess, 0.2, 1.0, xtol=1e-5) == pytest.approx(par.acc_torque_share, abs=0.002)
