@@ -96,6 +96,9 @@ class MotionParameters:
     rotor_inertia_kgm2: np.ndarray | None = None  # (6,) [drives], with "torque_rotor"
     gear_ratio: np.ndarray | None = None  # (6,) |motor -> output| of [gears], with "torque_rotor"
     acceleration_cap_deg_s2: np.ndarray | None = None  # (6,) at ACC 100 % (the motors' limit); inf: none
+    acc_percent_exponent: np.ndarray | None = None  # (6,) p: a x (ACC / 100)^p; None: linear (p = 1)
+    vel_knee_percent: np.ndarray | None = None  # (6,) VEL % from which the full acceleration applies
+    vel_exponent: np.ndarray | None = None  # (6,) e: below the knee a x (VEL / knee)^e (2: constant distance)
 
 
 FILTERS = ("moving_average", "first_order", "second_order", "none")
@@ -111,14 +114,15 @@ ACCELERATIONS = ("torque_directional", "torque", "torque_rotor", "planning")
 # every key [motion] may hold ("variant": the [[motion.variant]] list, krlopt.motion.variants)
 MOTION_KEYS = ("jerk_deg_s3", "setpoint_filter", "setpoint_filter_s", "standstill_tolerance_deg",
                "apo_dis_ptp_deg", "blend_not_before", "blend", "acceleration", "acceleration_cap_deg_s2",
-               "acc_torque_share", "thesis_timing_power_share")
+               "acc_torque_share", "thesis_timing_power_share", "acc_percent_exponent",
+               "vel_acceleration_knee_percent", "vel_acceleration_exponent")
 
 
 class MotionDataError(RobotError, ValueError):
     """A robot description's [motion] data is missing or invalid (names the file and the key)."""
 
 
-def _vec6(table: dict, key: str, desc) -> np.ndarray:
+def _vec6(table: dict, key: str, desc, positive: bool = True) -> np.ndarray:
     if key not in table:
         raise MotionDataError(f"{desc.path}: [motion] {key} is missing (the controller motion needs it)")
     try:
@@ -126,8 +130,9 @@ def _vec6(table: dict, key: str, desc) -> np.ndarray:
     except (TypeError, ValueError):
         v = np.full(0, np.nan)  # not numbers: the message below
     v = np.broadcast_to(v, (6,)).copy() if v.ndim == 0 else v
-    if v.shape != (6,) or not np.all(np.isfinite(v)) or np.any(v <= 0):
-        raise MotionDataError(f"{desc.path}: [motion] {key} must be 6 positive numbers, got {table[key]!r}")
+    if v.shape != (6,) or not np.all(np.isfinite(v)) or np.any(v <= 0 if positive else v < 0):
+        what = "positive" if positive else "non-negative"
+        raise MotionDataError(f"{desc.path}: [motion] {key} must be 6 {what} numbers, got {table[key]!r}")
     return v
 
 
@@ -202,6 +207,18 @@ def motion_parameters(desc) -> MotionParameters:
         if np.any(np.isnan(cap)) or np.any(cap <= 0):
             raise MotionDataError(f"{desc.path}: [motion] acceleration_cap_deg_s2 must be 6 positive numbers "
                                   f"(inf: no cap), got {table['acceleration_cap_deg_s2']!r}")
+    acc_exp = _vec6(table, "acc_percent_exponent", desc) if "acc_percent_exponent" in table else None
+    knee = vel_exp = None
+    if "vel_acceleration_knee_percent" in table:
+        knee = _vec6(table, "vel_acceleration_knee_percent", desc, positive=False)
+        if np.any(knee > 100):
+            got = table["vel_acceleration_knee_percent"]
+            raise MotionDataError(f"{desc.path}: [motion] vel_acceleration_knee_percent must be 6 values in "
+                                  f"[0, 100] (0: no VEL dependence), got {got!r}")
+        vel_exp = _vec6(table, "vel_acceleration_exponent", desc)
+    elif "vel_acceleration_exponent" in table:
+        raise MotionDataError(f"{desc.path}: [motion] vel_acceleration_exponent needs "
+                              "vel_acceleration_knee_percent (the VEL % from which it no longer applies)")
     return MotionParameters(
         speed_deg_s=np.asarray(desc.speed_deg_s, dtype=float),
         jerk_deg_s3=_vec6(table, "jerk_deg_s3", desc),
@@ -213,7 +230,29 @@ def motion_parameters(desc) -> MotionParameters:
         fallback_acc_deg_s2=np.asarray(desc.planning_acceleration_deg_s2, dtype=float),
         setpoint_filter=kind, standstill_tolerance_deg=tol, blend=blend,
         acceleration=accel, rotor_inertia_kgm2=rotor, gear_ratio=ratio, acceleration_cap_deg_s2=cap,
+        acc_percent_exponent=acc_exp, vel_knee_percent=knee, vel_exponent=vel_exp,
     )
+
+
+def percent_factors(par: MotionParameters, acc_percent, vel_percent=None) -> np.ndarray:
+    """Per segment and axis (S, 6), the share of the ACC-100 %, VEL-100 % acceleration that a
+    motion at ACC and VEL % (each (S,)) may use (domain.md section 10, real KUKA recordings):
+
+    * ACC % is a share of the acceleration TORQUE and not linear in acceleration: (ACC/100)^p
+      per axis (``acc_percent_exponent``; none: p = 1, linear);
+    * the acceleration grows with VEL % until a torque limit caps it: min(1, (VEL/knee)^e) per
+      axis (``vel_acceleration_knee_percent``, ``vel_acceleration_exponent``; e = 2 keeps the
+      acceleration distance constant; a knee of 0, or none: no VEL dependence).
+    """
+    acc = np.asarray(acc_percent, dtype=float)[:, None] / 100.0
+    out = acc if par.acc_percent_exponent is None else acc ** par.acc_percent_exponent[None, :]
+    out = np.broadcast_to(out, (len(acc), 6))
+    if par.vel_knee_percent is not None and vel_percent is not None:
+        vel = np.asarray(vel_percent, dtype=float)[:, None]
+        knee = par.vel_knee_percent[None, :]
+        ratio = np.divide(vel, knee, out=np.ones((len(vel), 6)), where=knee > 0)
+        out = out * np.minimum(1.0, ratio) ** par.vel_exponent[None, :]
+    return out
 
 
 # ---------------------------------------------------------------- piecewise constant-jerk setpoints
@@ -496,10 +535,11 @@ class ControllerMotion:
 
     # -- accelerations
     def accelerations(self, dyn, points_deg: np.ndarray, acc_percent: np.ndarray,
-                      par: MotionParameters) -> np.ndarray:
+                      par: MotionParameters, vel_percent: np.ndarray | None = None) -> np.ndarray:
         """Allowed accelerations (S, 6, 2) [deg/s^2] of S segments between points (S + 1, 6):
-        [..., 0] accelerating along each axis' motion, [..., 1] braking it."""
-        share = np.asarray(acc_percent, dtype=float)[:, None, None] / 100.0
+        [..., 0] accelerating along each axis' motion, [..., 1] braking it; ACC and VEL % per
+        segment (S,) scale them by :func:`percent_factors`."""
+        share = percent_factors(par, acc_percent, vel_percent)[:, :, None]
         model = getattr(dyn, "model", None)
         if par.acceleration == "planning" or model is None:
             table = par.fallback_acc_deg_s2 * (par.acc_torque_share / 0.5 if model is not None else 1.0)
@@ -537,7 +577,8 @@ class ControllerMotion:
         start = np.asarray(start_deg, dtype=float)
         targets = np.array([np.asarray(s.target_deg, dtype=float) for s in segments])
         points = np.vstack((start, targets))
-        acc = self.accelerations(dyn, points, [s.acc_percent for s in segments], par)
+        acc = self.accelerations(dyn, points, [s.acc_percent for s in segments], par,
+                                 [s.vel_percent for s in segments])
         join = self._superposed if par.blend == "superpose" else self._replanned
         sources, t0, switches, plan_s, begins = join(desc, points, segments, acc, par, tool, step)
         kind, filt = par.setpoint_filter, par.setpoint_filter_s
