@@ -182,3 +182,28 @@ def test_a_variants_k_is_the_root_of_its_calibration():
             return power_timed_duration(rigid, run, share) - 1.2
 
         assert brentq(excess, 0.2, 1.0, xtol=1e-5) == pytest.approx(par.acc_torque_share, abs=0.002)
+
+
+def test_optimize_with_an_invalid_motion_table_fails_the_move_naming_the_key(tmp_path):
+    """#24 4b through the command: the move fails with the file and key, it is not quietly
+    optimised on the polynomial."""
+    import json
+    from pathlib import Path
+
+    from click.testing import CliRunner
+
+    from krlopt.cli import cli
+
+    root = Path(__file__).resolve().parents[2]
+    text = (root / "robots" / "kr210-r2700-2.toml").read_text(encoding="utf-8")
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text.replace("\nacc_torque_share = 0.4246\nthesis", "\nacc_torque_share = 1.5\nthesis", 1),
+                   encoding="utf-8")
+    out = tmp_path / "out"
+    res = CliRunner().invoke(cli, ["optimize", str(root / "samples" / "kleben_seitenwand"), "-o", str(out),
+                                   "--robot", str(bad), "--format", "json"])
+    assert res.exception is None or isinstance(res.exception, SystemExit), res.output
+    moves = json.loads(res.output)["moves"]
+    assert [m["status"] for m in moves] == ["failed"]
+    assert "bad.toml: [motion] acc_torque_share must be in (0, 1]" in json.dumps(moves)
+    assert "polynomial" not in json.dumps(moves)
