@@ -443,6 +443,32 @@ def _pin_data(model):
     return entry[1]
 
 
+_POINTS: dict[tuple, tuple] = {}  # (model, kernel, points) -> (hold, diag); see _point_dynamics
+_POINTS_KEPT = 256
+
+
+def _point_dynamics(dyn, points_deg: np.ndarray):
+    """Holding torques (P, 6) [Nm] (RNEA at rest, compensation and payload included) and the
+    joint-space inertia's diagonal (P, 6) (CRBA) at P points [deg], remembered for the last few
+    point sets: the controller variants of one description share the arm's models
+    (build_dynamics), so every variant run on the same segments reuses the first one's."""
+    kernel = getattr(dyn, "kernel", None)
+    key = (id(dyn.model), id(kernel), points_deg.shape, points_deg.tobytes())
+    hit = _POINTS.get(key)
+    if hit is not None and hit[0] is dyn.model and hit[1] is kernel:
+        return hit[2], hit[3]
+    q = np.radians(points_deg)
+    hold = np.asarray(dyn.gravity(q), dtype=float)  # (P, 6) controller axes' signs (friction 0 at rest)
+    data = _pin_data(dyn.model)
+    theta = np.radians(dyn.desc.offset_deg) + dyn.desc.sign * q  # the model's joint values
+    diag = np.array([np.diag(pin.crba(dyn.model, data, th)) for th in theta])  # sign^2 = 1
+    hold.flags.writeable = diag.flags.writeable = False  # shared between runs
+    if len(_POINTS) >= _POINTS_KEPT:
+        _POINTS.pop(next(iter(_POINTS)))
+    _POINTS[key] = (dyn.model, kernel, hold, diag)
+    return hold, diag
+
+
 class _Planner:
     """ruckig for one PTP segment: from rest a straight line in joint space, else a replan.
 
@@ -544,11 +570,7 @@ class ControllerMotion:
         if par.acceleration == "planning" or model is None:
             table = par.fallback_acc_deg_s2 * (par.acc_torque_share / 0.5 if model is not None else 1.0)
             return share * np.broadcast_to(table[None, :, None], (len(points_deg) - 1, 6, 2))
-        q = np.radians(points_deg)
-        hold = np.asarray(dyn.gravity(q), dtype=float)  # (S + 1, 6) controller axes' signs
-        data = _pin_data(model)
-        theta = np.radians(dyn.desc.offset_deg) + dyn.desc.sign * q  # the model's joint values
-        diag = np.array([np.diag(pin.crba(model, data, th)) for th in theta])  # sign^2 = 1
+        hold, diag = _point_dynamics(dyn, np.asarray(points_deg, dtype=float))
         if par.acceleration == "torque_rotor":  # the motor's rotor seen at the output: J / i^2
             diag = diag + par.rotor_inertia_kgm2[None, :] / par.gear_ratio[None, :] ** 2
         top = par.acc_torque_share * par.torque_nm[None, :]

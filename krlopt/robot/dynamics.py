@@ -442,19 +442,31 @@ def build_dynamics(
     # keyed by the description object (load_robot caches one per file; the cached Dynamics holds
     # it, so its id stays unique): another object with the same path and name but other contents
     # (dataclasses.replace, a caller's own) must not get this one's model, limits or mapping.
-    # The models are built once per (description, set, payload, compensation, model); friction
-    # is applied after the RNEA (Dynamics.with_friction) and needs no build of its own
-    core_key = (id(desc), inert.name, _payload_key(payload), bool(compensation), model)
-    key = core_key + (None if fric is None else fric.key(),)
+    # Friction is applied after the RNEA (Dynamics.with_friction) and needs no build of its own.
+    # The models themselves depend on the arm only (every field but ``raw``): descriptions that
+    # differ in raw alone ([motion], [friction]: the controller variants) share one build
+    rest = (inert.name, _payload_key(payload), bool(compensation), model)
+    key = (id(desc),) + rest + (None if fric is None else fric.key(),)
     hit = _CACHE.get(key)
     if hit is not None and hit.desc is desc:
         return hit
-    core = _CACHE.get(core_key)
-    if core is None or core.desc is not desc:
-        core = _CACHE[core_key] = _build_core(desc, inert, payload, compensation, model)
-    dyn = core if fric is None else core.with_friction(fric)
+    arm = _arm_key(desc)
+    core = _CORES.get((arm,) + rest)
+    if core is None or _arm_key(core.desc) != arm:  # the core holds its desc: the ids stay unique
+        core = _CORES[(arm,) + rest] = _build_core(desc, inert, payload, compensation, model)
+    dyn = dataclasses.replace(core, desc=desc, friction=fric)
     _CACHE[key] = dyn
     return dyn
+
+
+_CORES: dict[tuple, Dynamics] = {}
+_ARM_FIELDS = tuple(f.name for f in dataclasses.fields(RobotDescription) if f.name != "raw")
+
+
+def _arm_key(desc: RobotDescription) -> tuple:
+    """The identity of everything but ``raw`` of a description (the objects, not their values:
+    dataclasses.replace of raw alone keeps them, any other change makes a new object)."""
+    return tuple(id(getattr(desc, name)) for name in _ARM_FIELDS)
 
 
 def _build_core(desc, inert, payload, compensation: bool, model: str) -> Dynamics:

@@ -207,3 +207,15 @@ def test_optimize_with_an_invalid_motion_table_fails_the_move_naming_the_key(tmp
     assert [m["status"] for m in moves] == ["failed"]
     assert "bad.toml: [motion] acc_torque_share must be in (0, 1]" in json.dumps(moves)
     assert "polynomial" not in json.dumps(moves)
+
+
+def test_the_variants_share_the_arms_models_and_keep_their_own_description():
+    desc = load_robot()
+    dyns = [build_dynamics(v.desc) for v in motion_variants(desc)]
+    assert len({id(d.model) for d in dyns}) == 1  # one Pinocchio build for the whole set
+    assert all(d.desc is v.desc for d, v in zip(dyns, motion_variants(desc), strict=True))
+    wet = {v.name: d.friction for v, d in zip(motion_variants(desc), dyns, strict=True)}
+    assert np.allclose(wet["friction_plus_25"].coulomb_nm, 1.25 * wet["default"].coulomb_nm)
+    # another arm (a field other than raw changed) is built on its own
+    other = dataclasses.replace(desc, rated_payload_kg=100.0)
+    assert build_dynamics(other).model is not dyns[0].model
