@@ -219,3 +219,28 @@ def test_the_variants_share_the_arms_models_and_keep_their_own_description():
     # another arm (a field other than raw changed) is built on its own
     other = dataclasses.replace(desc, rated_payload_kg=100.0)
     assert build_dynamics(other).model is not dyns[0].model
+
+
+def test_the_study_tool_regenerates_the_stored_constants():
+    """tools/study_controller_model.py --variants re-runs both fits (k, and the friction scale or
+    the timing threshold) and prints the toml lines: they are the stored ones."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    names = ["wrist_capped", "friction_plus_25"]
+    out = subprocess.run([sys.executable, str(root / "tools" / "study_controller_model.py"), "--variants",
+                          *names], capture_output=True, text=True, check=True, cwd=root).stdout
+    lines = out[out.index("toml lines"):].splitlines()
+    for v in motion_variants(load_robot(), names)[1:]:
+        block = lines[lines.index(f"# {v.name}") + 1:]
+        block = block[:next((i for i, x in enumerate(block) if x.startswith("#")), len(block))]
+        printed = dict(x.split(" = ") for x in block)
+        motion = v.desc.raw["motion"]
+        assert float(printed["acc_torque_share"]) == motion["acc_torque_share"]
+        share = float(printed.get("thesis_timing_power_share", 0.06))
+        assert share == motion.get("thesis_timing_power_share", 0.06)
+        stored = [e for e in load_robot().raw["motion"]["variant"] if e["name"] == v.name][0]
+        assert float(printed.get("friction_scale", 1.0)) == stored.get("friction_scale", 1.0)
+    assert out.count(" yes\n") == 3  # default and both: members
