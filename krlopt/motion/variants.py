@@ -48,7 +48,8 @@ _CACHE: dict[int, tuple[RobotDescription, list[ControllerVariant]]] = {}
 
 def motion_variants(desc: RobotDescription, names=None) -> list[ControllerVariant]:
     """The description's controller variants, ``default`` first; ``names`` (an iterable of
-    names, or None for all) picks some, in the description's order, ``default`` always first.
+    names, a comma-separated text as ``--variants a,b`` gives it, or None for all) picks some,
+    in the description's order, ``default`` always first.
 
     Raises :class:`MotionDataError` (a ValueError) naming the file and the variant for a bad
     entry, and a ValueError listing the known names for an unknown one.
@@ -59,7 +60,7 @@ def motion_variants(desc: RobotDescription, names=None) -> list[ControllerVarian
     every = entry[1]
     if names is None:
         return list(every)
-    wanted = [str(n).strip() for n in names]
+    wanted = [str(n).strip() for n in (names.split(",") if isinstance(names, str) else names)]
     known = [v.name for v in every]
     unknown = [n for n in wanted if n not in known]
     if unknown:

@@ -53,6 +53,8 @@ def test_names_pick_a_subset_default_first_and_unknown_names_are_listed():
     desc = load_robot()
     picked = motion_variants(desc, ["wrist_capped"])
     assert [v.name for v in picked] == ["default", "wrist_capped"]
+    text = motion_variants(desc, "replan, wrist_capped")  # as --variants a,b gives it
+    assert [v.name for v in text] == ["default", "wrist_capped", "replan"]  # the description's order
     with pytest.raises(ValueError, match=r"'nonesuch'.*known: default, .*wrist_capped"):
         motion_variants(desc, ["nonesuch"])
 
