@@ -271,6 +271,10 @@ def load_robot(name_or_path: str | Path | None = None) -> RobotDescription:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
         raise RobotError(f"{path}: cannot read robot description: {exc}") from None
+    if "overlay" in data:  # a calibrated overlay on a base description (krlopt/robot/overlay.py)
+        from .overlay import resolve_overlay
+
+        data = resolve_overlay(data, path)
     kin = data.get("kinematics", {})
     lim = data.get("limits", {})
     mapping = data.get("mapping", {})
