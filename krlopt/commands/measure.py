@@ -37,6 +37,9 @@ from ._common import CommandError, axes_from_option, finite, format_option, impl
               help="RSI element holding the axis angles as attributes A1..A6.")
 @click.option("--strict", is_flag=True,
               help="An unreadable RSI line is an error (default: skipped, counted, warned).")
+@click.option("--override", "override_pct", type=click.FloatRange(min=0, min_open=True, max=100),
+              default=None, metavar="PCT", help="KUKA.Trace: the program override the recording ran "
+              "at, where it does not carry it itself [default: the recording's, else 100].")
 @click.option("--compare", nargs=2, metavar="START END", default=None,
               help="Simulate START -> END (KRL axis aggregates, degrees) with the model and show it "
                    "beside the matching measured move.")
@@ -74,16 +77,19 @@ from ._common import CommandError, axes_from_option, finite, format_option, impl
                    "runs for the program as written, as optimize forecasts it; polynomial, the thesis' "
                    "fixed-duration polynomial, is implied by --model thesis2023 and --duration].")
 def command(log, fmt, plot, threshold_w, release_w, min_duration, merge_gap, cutoff_hz, order, torque_tag,
-            angle_tag, strict, compare, via, duration, move_number, program_path, program_line, program_root,
-            robot, model, no_compensation, no_friction, energy_model, motion_name) -> None:
+            angle_tag, strict, override_pct, compare, via, duration, move_number, program_path, program_line,
+            program_root, robot, model, no_compensation, no_friction, energy_model, motion_name) -> None:
     """Energy of the moves recorded on the robot, per energy model.
 
     LOG is a CSV with columns time_s, a1..a6 (deg) and tau1..tau6 (gear-output torque, Nm),
     ',' or ';' separated, or a log of KUKA RSI XML telegrams, one <Rob> element per line
     (angles in <AIPos A1=.. ..>, torques in <Torque A1=.. ..> or --torque-tag, time from
-    <IPOC> in ms). Speeds come from the difference quotient, filtered by a zero-phase
-    Butterworth low pass (--cutoff, --order); power P = tau * speed per axis; moves are where
-    the summed |power| exceeds --threshold. Energies: dc-bus, per-axis and regen (J).
+    <IPOC> in ms), or a KUKA.Trace recording given by any of its files or its prefix
+    (NAME_KRCIpo.dat, NAME_NextGenDrive#1.dat, NAME_PROG.TXT, or NAME). Speeds come from the
+    difference quotient, filtered by a zero-phase Butterworth low pass (--cutoff, --order);
+    power P = tau * speed per axis; moves are where the summed |power| exceeds --threshold
+    (KUKA.Trace: one move per motion of its PROG.TXT, else by axis motion). Energies: dc-bus,
+    per-axis and regen (J).
 
     With --compare START END the model simulates that move and its figures are shown beside
     the matched measured move, with the error in % ((simulated - measured) / measured).
@@ -117,7 +123,7 @@ def command(log, fmt, plot, threshold_w, release_w, min_duration, merge_gap, cut
         document, text, warnings = _run(log, plot, threshold_w, release_w, min_duration, merge_gap,
                                         cutoff_hz, order, torque_tag, angle_tag, strict, start, end,
                                         via_deg, duration, move_number, robot, model, not no_compensation,
-                                        payload, by_pose=program_path is not None,
+                                        payload, by_pose=program_path is not None, override_pct=override_pct,
                                         friction=not no_friction, energy_model=energy_model,
                                         motion_name=motion_name, segments=segments)
     except KrlError as exc:
@@ -130,18 +136,18 @@ def command(log, fmt, plot, threshold_w, release_w, min_duration, merge_gap, cut
 def _run(log, plot, threshold_w, release_w, min_duration, merge_gap, cutoff_hz, order, torque_tag,
          angle_tag, strict, start, end, via_deg, duration, move_number, robot, model, compensation,
          payload=None, by_pose=False, friction=True, energy_model="dc-bus", motion_name="controller",
-         segments=None):
+         segments=None, override_pct=None):
     from ..measure.compare import compare as compare_move
-    from ..measure.measure import measure
-    from ..measure.read import read_trace
+    from ..measure.load import load_measurement
     from ..measure.segment import Segmentation
     from ..report.measurement_plot import plot_measurement
     from ..robot.dynamics import build_dynamics
 
-    trace = read_trace(log, torque_tag=torque_tag, angle_tag=angle_tag, strict=strict)
     settings = Segmentation(threshold_w=threshold_w, release_w=release_w, min_duration_s=min_duration,
                             merge_gap_s=merge_gap)
-    result = measure(trace, settings, cutoff_hz=cutoff_hz, order=order)
+    result = load_measurement(log, settings, cutoff_hz=cutoff_hz, order=order, robot=robot,
+                              override_pct=override_pct, torque_tag=torque_tag, angle_tag=angle_tag,
+                              strict=strict)
     document = result.to_dict()
     comparison = None
     if start is not None:
@@ -215,15 +221,18 @@ def _fmt(value, spec=".1f") -> str:
 
 
 def _table(doc: dict) -> str:
-    lines = [f"{doc['file']}: {doc['samples']} samples every {doc['step_s'] * 1e3:.3g} ms, "
-             f"{len(doc['moves'])} move(s) above {doc['threshold_w']:g} W"]
-    lines.append(f"{'move':>4} {'start_s':>8} {'end_s':>8} {'dur_s':>6} {'dc-bus_J':>9} {'per-axis_J':>10} "
-                 f"{'regen_J':>9} {'peak_W':>8}")
-    for m in doc["moves"]:
-        e = m["energy_j"]
-        lines.append(f"{m['move']:>4} {m['start_s']:>8.3f} {m['end_s']:>8.3f} {m['duration_s']:>6.3f} "
-                     f"{e['dc-bus']:>9.1f} {e['per-axis']:>10.1f} {e['regen']:>9.1f} "
-                     f"{round(m['peak_power_w']):>8d}")
+    if doc.get("format") == "kuka-trace":
+        lines = [_trace_table(doc)]
+    else:
+        lines = [f"{doc['file']}: {doc['samples']} samples every {doc['step_s'] * 1e3:.3g} ms, "
+                 f"{len(doc['moves'])} move(s) above {doc['threshold_w']:g} W"]
+        lines.append(f"{'move':>4} {'start_s':>8} {'end_s':>8} {'dur_s':>6} {'dc-bus_J':>9} "
+                     f"{'per-axis_J':>10} {'regen_J':>9} {'peak_W':>8}")
+        for m in doc["moves"]:
+            e = m["energy_j"]
+            lines.append(f"{m['move']:>4} {m['start_s']:>8.3f} {m['end_s']:>8.3f} {m['duration_s']:>6.3f} "
+                         f"{e['dc-bus']:>9.1f} {e['per-axis']:>10.1f} {e['regen']:>9.1f} "
+                         f"{round(m['peak_power_w']):>8d}")
     cmp = doc.get("compare")
     if cmp:
         lines.append("")
@@ -243,4 +252,23 @@ def _table(doc: dict) -> str:
                      f"({_fmt(cmp['friction_share_pct'])} % of its dc-bus energy), "
                      f"{cmp['friction_measured_j']:.1f} J on the measured speeds "
                      f"({_fmt(cmp['friction_measured_share_pct'])} % of the measured)")
+    return "\n".join(lines)
+
+
+def _trace_table(doc: dict) -> str:
+    """The moves of a KUKA.Trace recording: where in the program, planned and measured time."""
+    torque = doc["torque_axes"]
+    covered = "all axes" if len(torque) == 6 else ("no torques" if not torque else
+                                                   "axes " + ",".join(map(str, torque)))
+    lines = [f"{doc['file']} (KUKA.Trace, {doc['robot_type'] or 'robot type not recorded'}): "
+             f"{doc['samples']} samples every {doc['step_s'] * 1e3:.3g} ms, {len(doc['moves'])} move(s) "
+             f"by {doc['segmented_by']}; energies from {covered}"]
+    lines.append(f"{'move':>4} {'module':<14} {'line':>5} {'type':<4} {'start_s':>8} {'plan_s':>7} "
+                 f"{'ovr_%':>5} {'expect_s':>8} {'dur_s':>6} {'dc-bus_J':>9} {'peak_W':>7}")
+    for m in doc["moves"]:
+        plan, expect = _fmt(m["planned_duration_s"], ".3f"), _fmt(m["expected_duration_s"], ".3f")
+        lines.append(f"{m['move']:>4} {(m['module'] or '-')[:14]:<14} {m['line'] or '-':>5} "
+                     f"{(m['type'] or '-')[:4]:<4} {m['start_s']:>8.3f} {plan:>7} "
+                     f"{_fmt(m['override_pct'], '.0f'):>5} {expect:>8} {m['duration_s']:>6.3f} "
+                     f"{m['energy_j']['dc-bus']:>9.1f} {round(m['peak_power_w']):>7d}")
     return "\n".join(lines)

@@ -7,9 +7,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..motion.energy import all_energies, per_axis_breakdown
+from .axis_segment import AxisMove, segment_by_events, segment_by_motion
 from .read import Trace
 from .segment import Segmentation, segment
 from .signal import DEFAULT_CUTOFF_HZ, DEFAULT_ORDER, Signals, process
+from .trace import MotionInfo, TraceRecording
+
+END_MATCH_S = 0.5  # an END event this close to a move's end names the move
 
 
 @dataclass
@@ -31,14 +35,53 @@ class MeasuredMove:
     peak_power_w: float
     start_deg: np.ndarray
     end_deg: np.ndarray
+    info: MotionInfo | None = None  # the motion event of a KUKA.Trace recording
+    override_pct: float | None = None  # the override it ran at, where known
 
     @property
     def duration_s(self) -> float:
         return self.end_s - self.start_s
 
+    @property
+    def module(self) -> str | None:
+        return None if self.info is None else self.info.module
+
+    @property
+    def line(self) -> int | None:
+        return None if self.info is None else self.info.line
+
+    @property
+    def planned_duration_s(self) -> float | None:
+        """ENDTIME - TIME of its motion event: the controller's plan at 100 % override."""
+        return None if self.info is None else self.info.planned_duration_s
+
+    @property
+    def expected_duration_s(self) -> float | None:
+        """The plan over the override (domain.md section 10, rule 1), where both are known."""
+        plan = self.planned_duration_s
+        if plan is None or not self.override_pct:
+            return None
+        return plan * 100.0 / self.override_pct
+
+    @property
+    def is_move(self) -> bool:
+        """Whether anything moved: a "move" without travel, energy and power is none."""
+        travel = float(np.abs(self.end_deg - self.start_deg).max())
+        return self.duration_s > 0 and (travel > 0.01 or self.peak_power_w > 0 or
+                                        any(v != 0 for v in self.energy_j.values()))
+
     def to_dict(self) -> dict:
+        info = self.info
         return {
             "move": self.number,
+            "module": self.module,
+            "line": self.line,
+            "type": None if info is None else info.type,
+            "point_name": None if info is None else info.point_name,
+            "time_s": None if info is None else info.time_s,
+            "planned_duration_s": self.planned_duration_s,
+            "override_pct": self.override_pct,
+            "expected_duration_s": self.expected_duration_s,
             "start_s": self.start_s,
             "end_s": self.end_s,
             "duration_s": self.duration_s,
@@ -48,7 +91,15 @@ class MeasuredMove:
             "peak_power_w": self.peak_power_w,
             "start_deg": [float(v) for v in self.start_deg],
             "end_deg": [float(v) for v in self.end_deg],
+            "velocities_pct": _percent(info, "velocities_pct"),
+            "accelerations_pct": _percent(info, "accelerations_pct"),
+            "blending": None if info is None else info.blending,
         }
+
+
+def _percent(info: MotionInfo | None, name: str) -> list[float] | None:
+    values = None if info is None else getattr(info, name)
+    return None if values is None else list(values)
 
 
 @dataclass
@@ -60,10 +111,21 @@ class Measurement:
     moves: list[MeasuredMove]
     settings: Segmentation
     warnings: list[str] = field(default_factory=list)
+    segmented_by: str = "power"  # or "axis motion", "motion info"
+    torque_axes: list[int] = field(default_factory=lambda: [1, 2, 3, 4, 5, 6])
+    recording: TraceRecording | None = None  # a KUKA.Trace recording's data
 
     def to_dict(self) -> dict:
+        rec = self.recording
         return {
             "file": self.path,
+            "format": "kuka-trace" if rec is not None else "table",
+            "robot_type": None if rec is None else rec.robot_type,
+            "files": None if rec is None else list(rec.files),
+            "axis_sources": None if rec is None else list(rec.sources),
+            "override_source": None if rec is None else rec.override_source,
+            "segmented_by": self.segmented_by,
+            "torque_axes": list(self.torque_axes),
             "samples": len(self.signals.time_s),
             "step_s": self.signals.dt,
             "threshold_w": self.settings.threshold_w,
@@ -106,3 +168,79 @@ def measure(
     if not moves:
         warnings.append(f"{trace.path}: no move above {settings.threshold_w:g} W summed |power|")
     return Measurement(trace.path, signals, moves, settings, warnings)
+
+
+def _measured_move(number: int, signals: Signals, first: int, last: int, start_s: float, end_s: float,
+                   info: MotionInfo | None, override: float | None) -> MeasuredMove:
+    degrees = np.degrees(signals.q_rad)
+    power = signals.power[first:last + 1]
+    return MeasuredMove(
+        number=number, first=int(first), last=int(last), start_s=float(start_s), end_s=float(end_s),
+        energy_j=all_energies(power, signals.dt),
+        energy_per_axis_j=per_axis_breakdown(power, signals.dt),
+        peak_power_w=float(power.sum(axis=1).max()) if len(power) else 0.0,
+        start_deg=degrees[first], end_deg=degrees[last], info=info, override_pct=override)
+
+
+def measure_recording(
+    recording: TraceRecording,
+    settings: Segmentation | None = None,
+    cutoff_hz: float = DEFAULT_CUTOFF_HZ,
+    order: int = DEFAULT_ORDER,
+    override_pct: float | None = None,
+) -> Measurement:
+    """The moves of a KUKA.Trace recording, segmented by its motion info (one move per START
+    event) where it has some, else by axis motion; never by power. ``override_pct`` [%] is
+    used where the recording carries no override (default 100)."""
+    settings = settings or Segmentation()
+    trace = recording.to_trace()
+    signals = process(trace, cutoff_hz, order)
+    warnings = list(recording.warnings)
+    t = signals.time_s + recording.t[0]  # back on the trace's own time (the events' TIME)
+    q_deg = np.degrees(signals.q_rad)
+    fallback = 100.0 if override_pct is None else override_pct
+    if recording.override_pct is not None and override_pct is not None \
+            and abs(recording.override_pct - override_pct) > 1e-6:
+        warnings.append(f"{recording.prefix}: the recording carries override {recording.override_pct:g} % "
+                        f"({recording.override_source}); --override {override_pct:g} is not used")
+    starts = [e for e in recording.motion_info if e.signal == "START"]
+    ends = [e for e in recording.motion_info if e.signal == "END"]
+    found: list[tuple[AxisMove, MotionInfo | None]]
+    if starts:
+        segmented_by = "motion info"
+        found = [(m, starts[m.event]) for m in segment_by_events(t, q_deg, [e.time_s for e in starts])]
+        idle = [f"line {e.line}" if e.line is not None else f"{e.time_s:.3f} s"
+                for m, e in found if not m.moved]
+        if idle:
+            warnings.append(f"{recording.prefix}: no axis moved in the motion(s) at {', '.join(idle)}")
+    else:
+        segmented_by = "axis motion"
+        moves = segment_by_motion(t, q_deg, np.degrees(signals.qd),
+                                  rest_speed_deg_s=settings.rest_speed_deg_s,
+                                  min_duration_s=settings.min_duration_s)
+        found = [(m, _closest_end(m, ends)) for m in moves]
+    moves_out = []
+    for number, (m, info) in enumerate(found, start=1):
+        override = recording.override_at(info.time_s if info is not None else m.start_s)
+        moves_out.append(_measured_move(number, signals, m.first, m.last, m.start_s, m.end_s, info,
+                                        fallback if override is None else override))
+    axes = recording.torque_axes
+    if not axes:
+        warnings.append(f"{recording.prefix}: no torque channel (GearTorq_Act<n>) recorded: timing only, "
+                        "the energies are 0")
+    elif len(axes) < 6:
+        warnings.append(f"{recording.prefix}: torques recorded for axis {', '.join(map(str, axes))} only: "
+                        "the energies cover those axes")
+    if not moves_out:
+        warnings.append(f"{recording.prefix}: no move found (no motion info and no axis faster than "
+                        f"{settings.rest_speed_deg_s:g} deg/s)")
+    return Measurement(recording.prefix, signals, moves_out, settings, warnings, segmented_by, axes,
+                       recording)
+
+
+def _closest_end(move: AxisMove, ends: list[MotionInfo]) -> MotionInfo | None:
+    """The END event nearest the move's end (within END_MATCH_S), naming module and line."""
+    if not ends:
+        return None
+    best = min(ends, key=lambda e: abs(e.time_s - move.end_s))
+    return best if abs(best.time_s - move.end_s) <= END_MATCH_S else None

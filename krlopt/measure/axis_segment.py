@@ -1,0 +1,134 @@
+"""Moves of a recording found by axis motion (not by power), or by its motion events.
+
+A move runs from the last sample where every axis is still at its rest position to the first
+sample where every axis has arrived at the next one (within ``eps``, a position tolerance set
+by the recording's noise). Times are interpolated and the smooth start and end extrapolated
+(:func:`onset`), so a 12 ms recording times a move to a few ms.
+
+- :func:`segment_by_motion`: rests are where every axis is slower than ``rest_speed_deg_s``;
+  a run of motion between two rests is a move (runs shorter than ``min_duration_s`` dropped).
+- :func:`segment_by_events`: one move per START event of the motion info (PROG.TXT), in the
+  window from its TIME to the next START's TIME (or the end of the recording). A blended
+  motion ends where the next one starts; a motion whose axes do not move is kept, with zero
+  duration, so every programmed motion is accounted for.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+EPS_MIN_DEG = 0.002  # position tolerance: at least this [deg] ...
+EPS_MAX_DEG = 0.05  # ... at most this, and 5x the recording's noise in between
+REST_SAMPLES = 5  # the rest position: the median of this many samples at a window's end
+
+
+@dataclass(frozen=True)
+class AxisMove:
+    """One move: ``first``/``last`` sample indices (inclusive, the energy window), ``start_s``
+    and ``end_s`` interpolated times, ``event`` the index of its START event (or None)."""
+
+    first: int
+    last: int
+    start_s: float
+    end_s: float
+    event: int | None = None
+
+    @property
+    def moved(self) -> bool:
+        return self.end_s > self.start_s
+
+
+def noise_deg(q_deg: np.ndarray) -> float:
+    """A robust estimate of the position noise [deg]: the lower quartile of |second differences|."""
+    if len(q_deg) < 3:
+        return 0.0
+    d2 = np.abs(np.diff(q_deg, 2, axis=0)).max(axis=1)
+    return float(np.percentile(d2, 25)) / 2.0
+
+
+def tolerance_deg(q_deg: np.ndarray) -> float:
+    """The recording's position tolerance [deg] (before the per-move travel share)."""
+    return float(np.clip(5.0 * noise_deg(q_deg), EPS_MIN_DEG, EPS_MAX_DEG))
+
+
+def _first_crossing(t: np.ndarray, dev: np.ndarray, level: float) -> float | None:
+    """The interpolated time where ``dev`` first rises above ``level`` (None: never)."""
+    above = np.flatnonzero(dev > level)
+    if not above.size:
+        return None
+    k = int(above[0])
+    if k == 0:
+        return float(t[0])
+    span = dev[k] - dev[k - 1]
+    share = (level - dev[k - 1]) / span if span > 0 else 0.0
+    return float(t[k - 1] + share * (t[k] - t[k - 1]))
+
+
+def onset(t: np.ndarray, dev: np.ndarray, eps: float) -> float | None:
+    """When ``dev`` (the largest axis deviation from the rest position) starts to grow.
+
+    A smooth start grows like a power of the time, d = c (t - t0)^p (p = 3 for a jerk-limited
+    start, more behind a setpoint filter), so a threshold crossing comes late. The times
+    t1, t2, t3 where d crosses eps, 4 eps and 16 eps are then in geometric progression from t0,
+    whatever p: t0 = (t1 t3 - t2^2) / (t1 + t3 - 2 t2). Where that does not hold (noise, a
+    short move) the eps crossing itself is the onset."""
+    t1 = _first_crossing(t, dev, eps)
+    if t1 is None:
+        return None
+    t2, t3 = _first_crossing(t, dev, 4 * eps), _first_crossing(t, dev, 16 * eps)
+    if t2 is None or t3 is None:
+        return t1
+    denominator = t1 + t3 - 2 * t2
+    if not denominator > 1e-9:
+        return t1
+    t0 = (t1 * t3 - t2 * t2) / denominator
+    return float(t0) if t1 - 3 * (t3 - t1) <= t0 <= t1 and t0 >= t[0] else t1
+
+
+def window_move(t: np.ndarray, q_deg: np.ndarray, lo: int, hi: int, eps: float,
+                event: int | None = None) -> AxisMove:
+    """The move inside samples ``lo`` .. ``hi - 1``, at rest at ``q[lo]`` before and ``q[hi-1]`` after."""
+    part, times = q_deg[lo:hi], t[lo:hi]
+    n = max(1, min(REST_SAMPLES, len(part) // 4))
+    before, after = np.median(part[:n], axis=0), np.median(part[-n:], axis=0)  # noise averaged out
+    start = onset(times, np.abs(part - before).max(axis=1), eps)
+    end = None if start is None else onset(-times[::-1], np.abs(part - after).max(axis=1)[::-1], eps)
+    if start is None or end is None or -end < start:
+        return AxisMove(lo, lo, float(t[lo]), float(t[lo]), event)
+    end = -end
+    first = max(lo, int(np.searchsorted(t, start, side="right")) - 1)
+    last = min(hi - 1, int(np.searchsorted(t, end, side="left")))
+    return AxisMove(first, last, start, end, event)
+
+
+def segment_by_motion(t: np.ndarray, q_deg: np.ndarray, qd_deg_s: np.ndarray, *,
+                      rest_speed_deg_s: float = 1.0, min_duration_s: float = 0.1) -> list[AxisMove]:
+    """Moves between rests (every axis slower than ``rest_speed_deg_s``, filtered speeds)."""
+    moving = np.abs(qd_deg_s).max(axis=1) >= rest_speed_deg_s
+    edges = np.diff(np.concatenate([[0], moving.astype(np.int8), [0]]))
+    runs = np.column_stack([np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1])
+    dt = float(np.median(np.diff(t)))
+    runs = [r for r in runs if (r[1] - r[0]) * dt >= min_duration_s]
+    eps = tolerance_deg(q_deg)
+    moves = []
+    for k, (a, b) in enumerate(runs):
+        lo = 0 if k == 0 else (runs[k - 1][1] + a) // 2
+        hi = len(t) if k == len(runs) - 1 else (b + runs[k + 1][0]) // 2 + 1
+        move = window_move(t, q_deg, int(lo), int(hi), eps)
+        if move.moved:
+            moves.append(move)
+    return moves
+
+
+def segment_by_events(t: np.ndarray, q_deg: np.ndarray, starts_s: list[float]) -> list[AxisMove]:
+    """One move per START time in ``starts_s`` (sorted): from it to the next one."""
+    eps = tolerance_deg(q_deg)
+    moves = []
+    for k, time_s in enumerate(starts_s):
+        lo = int(np.clip(np.searchsorted(t, time_s), 0, len(t) - 1))
+        following = starts_s[k + 1] if k + 1 < len(starts_s) else None
+        hi = len(t) if following is None else int(np.clip(np.searchsorted(t, following), lo + 1, len(t)))
+        moves.append(window_move(t, q_deg, lo, hi, eps, event=k))
+    return moves
