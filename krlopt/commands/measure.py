@@ -51,6 +51,10 @@ from ._common import CommandError, axes_from_option, finite, format_option, impl
               help="With --compare: simulated duration, and the move matched is the one whose "
                    "duration is closest [default: the move whose start/end angles are closest, "
                    "simulated with its measured duration].")
+@click.option("--pose-tolerance", "pose_tolerance", type=click.FloatRange(min=0), default=2.0,
+              show_default=True, metavar="DEG",
+              help="With --compare/--program: a move matched by pose or duration must start and end "
+                   "within this of the poses compared; otherwise an error names the closest move.")
 @click.option("--move", "move_number", type=click.IntRange(min=1), default=None, metavar="N",
               help="With --compare: compare with move N (1-based).")
 @click.option("--program", "program_path", type=click.Path(exists=True, dir_okay=False), default=None,
@@ -77,8 +81,9 @@ from ._common import CommandError, axes_from_option, finite, format_option, impl
                    "runs for the program as written, as optimize forecasts it; polynomial, the thesis' "
                    "fixed-duration polynomial, is implied by --model thesis2023 and --duration].")
 def command(log, fmt, plot, threshold_w, release_w, min_duration, merge_gap, cutoff_hz, order, torque_tag,
-            angle_tag, strict, override_pct, compare, via, duration, move_number, program_path, program_line,
-            program_root, robot, model, no_compensation, no_friction, energy_model, motion_name) -> None:
+            angle_tag, strict, override_pct, compare, via, duration, pose_tolerance, move_number,
+            program_path, program_line, program_root, robot, model, no_compensation, no_friction,
+            energy_model, motion_name) -> None:
     """Energy of the moves recorded on the robot, per energy model.
 
     LOG is a CSV with columns time_s, a1..a6 (deg) and tau1..tau6 (gear-output torque, Nm),
@@ -124,6 +129,7 @@ def command(log, fmt, plot, threshold_w, release_w, min_duration, merge_gap, cut
                                         cutoff_hz, order, torque_tag, angle_tag, strict, start, end,
                                         via_deg, duration, move_number, robot, model, not no_compensation,
                                         payload, by_pose=program_path is not None, override_pct=override_pct,
+                                        pose_tolerance=pose_tolerance,
                                         friction=not no_friction, energy_model=energy_model,
                                         motion_name=motion_name, segments=segments)
     except KrlError as exc:
@@ -136,7 +142,7 @@ def command(log, fmt, plot, threshold_w, release_w, min_duration, merge_gap, cut
 def _run(log, plot, threshold_w, release_w, min_duration, merge_gap, cutoff_hz, order, torque_tag,
          angle_tag, strict, start, end, via_deg, duration, move_number, robot, model, compensation,
          payload=None, by_pose=False, friction=True, energy_model="dc-bus", motion_name="controller",
-         segments=None, override_pct=None):
+         segments=None, override_pct=None, pose_tolerance=2.0):
     from ..measure.compare import compare as compare_move
     from ..measure.load import load_measurement
     from ..measure.segment import Segmentation
@@ -159,7 +165,8 @@ def _run(log, plot, threshold_w, release_w, min_duration, merge_gap, cutoff_hz, 
 
             motion = ControllerMotion.from_description(dyn.desc)
         comparison = compare_move(result, start, end, via_deg=via_deg, duration=duration, number=move_number,
-                                  dynamics=dyn, by_pose=by_pose, motion=motion, segments=segments)
+                                  dynamics=dyn, by_pose=by_pose, motion=motion, segments=segments,
+                                  pose_tolerance_deg=pose_tolerance)
         document["compare"] = comparison.to_dict()
         document["compare"]["energy_model"] = energy_model
         document["compare"]["motion"] = motion_name

@@ -64,12 +64,21 @@ def pose_distance(move: MeasuredMove, start_deg, end_deg) -> float:
     return float(max(np.abs(move.start_deg - start_deg).max(), np.abs(move.end_deg - end_deg).max()))
 
 
+POSE_TOLERANCE_DEG = 2.0  # a move matched by pose or duration must end within this of START/END
+
+
 def pick_move(measurement: Measurement, start_deg, end_deg, number: int | None = None,
-              duration: float | None = None, by_pose: bool = False) -> tuple[MeasuredMove, str]:
+              duration: float | None = None, by_pose: bool = False,
+              pose_tolerance_deg: float = POSE_TOLERANCE_DEG) -> tuple[MeasuredMove, str]:
     """The move to compare: ``number`` (1-based) if given, else (unless ``by_pose``) the one
     whose duration is closest to ``duration`` if given (moves within a millisecond of each other
     by their start and end angles), else the one whose measured start and end angles are closest
-    to ``start_deg``/``end_deg``. Returns the move and how it was chosen."""
+    to ``start_deg``/``end_deg``. Returns the move and how it was chosen.
+
+    Only real moves count (:attr:`MeasuredMove.is_move`: something moved, or energy flowed).
+    A move chosen by pose or duration whose ends differ from START/END by more than
+    ``pose_tolerance_deg`` is an error naming the closest move: comparing a simulation with
+    another move gives figures that mean nothing."""
     moves = measurement.moves
     if not moves:
         raise KrlDataError("no move found in the trace to compare with", measurement.path)
@@ -77,17 +86,37 @@ def pick_move(measurement: Measurement, start_deg, end_deg, number: int | None =
         if not 1 <= number <= len(moves):
             raise KrlDataError(f"move {number} asked for, the trace has {len(moves)} move(s)",
                                measurement.path)
-        return moves[number - 1], "number"
+        chosen = moves[number - 1]
+        if not chosen.is_move:
+            raise KrlDataError(f"move {number} asked for is not a move (nothing moved: 0 J, 0 W peak)",
+                               measurement.path)
+        return chosen, "number"
+    real = [m for m in moves if m.is_move]
+    if not real:
+        raise KrlDataError("no move in the trace moved (every segment has 0 J and 0 W peak)",
+                           measurement.path)
     start, end = np.asarray(start_deg, float), np.asarray(end_deg, float)
     if duration is not None and not by_pose:
-        return min(moves, key=lambda m: (round(abs(m.duration_s - duration), 3),
-                                         pose_distance(m, start, end))), "duration"
-    return min(moves, key=lambda m: pose_distance(m, start, end)), "pose"
+        near = [m for m in real if pose_distance(m, start, end) <= pose_tolerance_deg] or real
+        chosen = min(near, key=lambda m: (round(abs(m.duration_s - duration), 3),
+                                          pose_distance(m, start, end)))
+        how = "duration"
+    else:
+        chosen, how = min(real, key=lambda m: pose_distance(m, start, end)), "pose"
+    off = pose_distance(chosen, start, end)
+    if off > pose_tolerance_deg:
+        closest = min(real, key=lambda m: pose_distance(m, start, end))
+        raise KrlDataError(
+            f"no recorded move starts and ends at the poses compared (within {pose_tolerance_deg:g} deg): "
+            f"the closest is move {closest.number} ({closest.start_s:.3f}-{closest.end_s:.3f} s), whose ends "
+            f"differ by up to {pose_distance(closest, start, end):.2f} deg; give --move N to compare with a "
+            "move anyway", measurement.path)
+    return chosen, how
 
 
 def compare(measurement: Measurement, start_deg, end_deg, *, via_deg=None, duration: float | None = None,
             number: int | None = None, dynamics=None, by_pose: bool = False, motion=None,
-            segments=None) -> Comparison:
+            segments=None, pose_tolerance_deg: float = POSE_TOLERANCE_DEG) -> Comparison:
     """Simulate start -> via -> end and set it beside the matched measured move (:func:`pick_move`).
 
     ``motion`` None (or a polynomial): the thesis' polynomial through ``via_deg`` (default the
@@ -102,7 +131,7 @@ def compare(measurement: Measurement, start_deg, end_deg, *, via_deg=None, durat
     from ..robot.dynamics import build_dynamics
 
     start, end = np.asarray(start_deg, float), np.asarray(end_deg, float)
-    move, how = pick_move(measurement, start, end, number, duration, by_pose)
+    move, how = pick_move(measurement, start, end, number, duration, by_pose, pose_tolerance_deg)
     dyn = dynamics or build_dynamics()
     if motion is not None and not isinstance(motion, PolynomialMotion):
         program = segments if segments is not None else program_segments(end, via_deg)

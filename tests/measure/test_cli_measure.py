@@ -117,3 +117,42 @@ def test_compare_reports_the_friction_share_and_the_grid_energy(log):
     assert cmp["simulated_j"]["dc-bus"] - off["simulated_j"]["dc-bus"] <= cmp["friction_j"] + 1e-6
     text = _run(log, "--compare", THESIS_START, THESIS_END, "--move", "2", "--duration", "1.2").stdout
     assert "friction:" in text
+
+
+ELSEWHERE_START = "{A1 10,A2 -80,A3 60,A4 0,A5 20,A6 0}"
+ELSEWHERE_END = "{A1 40,A2 -60,A3 80,A4 30,A5 -20,A6 40}"
+
+
+def test_compare_with_poses_not_in_the_trace_is_an_error_naming_the_closest_move(log):
+    """#24 defect 8: poses far from every recorded move were compared with the closest one."""
+    for extra in ((), ("--duration", "1.2")):
+        result = _run(log, "--compare", ELSEWHERE_START, ELSEWHERE_END, *extra)
+        assert result.exit_code == 2, result.output
+        assert "closest" in result.output and "move " in result.output and "deg" in result.output
+    # an explicit --move still compares (the user said which)
+    assert _run(log, "--compare", ELSEWHERE_START, ELSEWHERE_END, "--move", "1").exit_code == 0
+    # within the tolerance it compares as before
+    assert _run(log, "--compare", THESIS_START, THESIS_END).exit_code == 0
+
+
+def test_a_move_without_energy_and_power_is_not_a_move():
+    """#24 defect 8: a segment with 0 J and 0 W peak (nothing moved) is never matched."""
+    import numpy as np
+
+    from krlopt.errors import KrlDataError
+    from krlopt.measure.compare import pick_move
+    from krlopt.measure.measure import MeasuredMove, Measurement
+
+    def move(number, start, end, energy):
+        return MeasuredMove(number, 0, 1, 0.0, 1.0, {"dc-bus": energy, "per-axis": energy, "regen": energy},
+                            np.zeros(6), energy, np.asarray(start, float), np.asarray(end, float))
+
+    a, b = np.zeros(6), np.full(6, 10.0)
+    empty = move(1, a, a, 0.0)
+    real = move(2, a + 0.5, b, 100.0)
+    measurement = Measurement("x", None, [empty, real], None)
+    with pytest.raises(KrlDataError, match="closest is move 2"):
+        pick_move(measurement, a, a)  # only the empty "move" sits there
+    assert pick_move(measurement, a + 0.5, b)[0].number == 2
+    with pytest.raises(KrlDataError, match="move 1 .*not a move"):
+        pick_move(measurement, a, a, number=1)

@@ -79,5 +79,7 @@ def test_moves_of_the_same_duration_are_told_apart_by_pose():
     assert len(durations) == 2 and abs(durations[0] - durations[1]) < 1e-3
     assert doc["compare"]["matched_by"] == "duration" and doc["compare"]["move"] == 1
     assert doc["compare"]["pose_error_deg"] < 0.1
-    reverse = json.loads(_measure("--compare", end, start, "--duration", "1.2", "--format", "json").stdout)
-    assert reverse["compare"]["move"] == 2
+    # the reverse was recorded from the thesis end to another pose (42 deg away from the thesis
+    # start): it is not the reverse move, and comparing it with one is an error (#24 defect 8)
+    reverse = _measure("--compare", end, start, "--duration", "1.2")
+    assert reverse.exit_code == 2 and "the closest is move 2" in reverse.output
