@@ -13,7 +13,7 @@ import sys
 import click
 
 from . import __version__
-from .commands import diff, fk_ik, fleet, measure, optimize, review, scan, simulate
+from .commands import diff, fk_ik, fleet, measure, optimize, revert, review, scan, simulate
 from .commands._common import CommandError
 from .errors import KrlError
 
@@ -54,6 +54,7 @@ for _command in (
     fk_ik.ik_command,
     fleet.command,
     measure.command,
+    revert.command,
 ):
     cli.add_command(_command)
 
