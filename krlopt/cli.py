@@ -13,7 +13,7 @@ import sys
 import click
 
 from . import __version__
-from .commands import diff, fk_ik, fleet, measure, optimize, revert, review, scan, simulate
+from .commands import check, diff, fk_ik, fleet, measure, optimize, revert, review, scan, simulate
 from .commands._common import CommandError
 from .errors import KrlError
 
@@ -55,6 +55,7 @@ for _command in (
     fleet.command,
     measure.command,
     revert.command,
+    check.command,
 ):
     cli.add_command(_command)
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import click
 
 from ..errors import KrlError
+from ..measure.program import program_move, program_segments
 from ..motion.base import MOTION_MODELS
 from ..motion.energy import ENERGY_MODELS
 from ._common import CommandError, axes_from_option, finite, format_option, implied_motion, json_dumps
@@ -120,11 +121,11 @@ def command(log, fmt, plot, threshold_w, release_w, min_duration, merge_gap, cut
     try:
         if program_path is not None:
             root = _program_root(program_path, program_root)
-            written = _program_move(program_path, program_line, robot, root)
+            written = program_move(program_path, program_line, robot, root)
             start, end, via_deg, payload = written.start, written.end, written.via, written.context.load
             if motion_name == "polynomial" and duration is None:
                 duration = written.duration_s  # the flag's duration=, if any
-            segments = _program_segments(written)
+            segments = program_segments(written)
         document, text, warnings = _run(log, plot, threshold_w, release_w, min_duration, merge_gap,
                                         cutoff_hz, order, torque_tag, angle_tag, strict, start, end,
                                         via_deg, duration, move_number, robot, model, not no_compensation,
@@ -186,41 +187,6 @@ def _program_root(path, root):
     if not Path(path).resolve().is_relative_to(Path(root).resolve()):
         raise click.UsageError(f"--program {path} does not lie inside --root {root}")
     return Path(root)
-
-
-def _program_segments(written):
-    """The PTP motions of a program's move as written: the move (VEL, ACC), or krlopt's via
-    with its own PDAT and blend, then the move."""
-    from ..motion.base import VIA_APPROX
-    from ..optimize.executed import MoveSpec
-
-    spec = MoveSpec(written.vel_percent, written.acc_percent, written.approx,
-                    written.via_approx or VIA_APPROX)
-    if written.via is None:
-        return spec.original(written.end)
-    return spec.rewritten(written.via, written.end, written.via_vel_percent, written.via_acc_percent)
-
-
-def _program_move(path, line, robot, root):
-    """The move at ``line`` of ``path`` as written (:class:`~krlopt.jointspace.WrittenMove`), its
-    start analysed with the tree of the backup ``root`` as optimize does."""
-    from pathlib import Path
-
-    from ..jointspace import move_at_line
-    from ..krl.config import load_config
-    from ..krl.discover import find_config
-    from ..krl.parse import parse_program
-    from ..krl.tree import trees_by_src
-    from ..robot.description import load_robot
-
-    src = Path(path)
-    program = parse_program(src)
-    # the tree analyses the program it is given with the whole backup (calls into other files,
-    # GLOBAL points, $config.dat) as optimize sees it, and sets program.tree
-    tree = trees_by_src([root], programs=[program]).get(src.resolve())
-    config_path = find_config(src, [root]) or (tree.config_for(src) if tree is not None else None)
-    config = load_config(config_path) if config_path is not None else None
-    return move_at_line(load_robot(robot), program, line, config)
 
 
 def _fmt(value, spec=".1f") -> str:

@@ -1,0 +1,239 @@
+"""The check after commissioning: did each via point keep its promise on the robot?
+
+For every via point krlopt wrote into the programs of OUT, the flagged move is found in ORIG
+(the programs' motions, less the via points, are the same in both, in order), both versions
+are forecast as optimize forecast them (:func:`krlopt.measure.program.forecast`), and both are
+found in the recordings: BEFORE (ORIG running) and AFTER (OUT running), by module and line of
+the motion info where the recordings have it, else by pose (start and end within a tolerance).
+In AFTER the move runs from the via's start to the move's end. A move that runs several times
+is averaged over its runs.
+
+The verdict: the via point is "kept" when the measured time change is within its budget,
+max(time tolerance x the measured original duration, the move's slack), else "revert".
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import KrlDataError
+from .compare import POSE_TOLERANCE_DEG
+from .measure import Measurement
+
+REPORT_KIND = "krlopt check"
+ENERGY_MODEL = "dc-bus"
+
+
+@dataclass
+class Measured:
+    """A move as recorded: mean duration [s] and energy [J] over ``runs`` runs (energy None:
+    no torques), how it was found."""
+
+    duration_s: float
+    energy_j: float | None
+    runs: int
+    matched_by: str
+
+
+@dataclass
+class CheckedMove:
+    """One via point: forecast and measured figures before and after, the budget and verdict."""
+
+    file: str  # the program, relative to OUT
+    module: str
+    via_point: str
+    via_line: int  # in OUT
+    line: int  # the move's line in OUT
+    orig_line: int  # the move's line in ORIG
+    target: str | None
+    forecast_before_s: float
+    forecast_after_s: float
+    forecast_before_j: float
+    forecast_after_j: float
+    budget_s: float | None = None
+    before: Measured | None = None
+    after: Measured | None = None
+    verdict: str = "not recorded"
+    reason: str = ""
+
+    @property
+    def forecast_change_s(self) -> float:
+        return self.forecast_after_s - self.forecast_before_s
+
+    @property
+    def forecast_saving_j(self) -> float:
+        return self.forecast_before_j - self.forecast_after_j
+
+    @property
+    def measured_change_s(self) -> float | None:
+        if self.before is None or self.after is None:
+            return None
+        return self.after.duration_s - self.before.duration_s
+
+    @property
+    def measured_saving_j(self) -> float | None:
+        if self.before is None or self.after is None or None in (self.before.energy_j, self.after.energy_j):
+            return None
+        return self.before.energy_j - self.after.energy_j
+
+    def to_dict(self) -> dict:
+        data = asdict(self)
+        data.update(forecast_change_s=self.forecast_change_s, forecast_saving_j=self.forecast_saving_j,
+                    measured_change_s=self.measured_change_s, measured_saving_j=self.measured_saving_j)
+        return data
+
+
+@dataclass
+class CheckReport:
+    before: str
+    after: str
+    orig: str
+    out: str
+    moves: list[CheckedMove]
+    time_tolerance: float
+    warnings: list[str] = field(default_factory=list)
+
+    @property
+    def to_revert(self) -> list[CheckedMove]:
+        return [m for m in self.moves if m.verdict == "revert"]
+
+    def to_dict(self) -> dict:
+        return {"report": REPORT_KIND, "before": self.before, "after": self.after, "orig": self.orig,
+                "out": self.out, "time_tolerance": self.time_tolerance, "energy_model": ENERGY_MODEL,
+                "moves": [m.to_dict() for m in self.moves],
+                "revert": [{"file": m.file, "via_point": m.via_point, "line": m.line}
+                           for m in self.to_revert],
+                "warnings": list(self.warnings)}
+
+
+def _module_name(text: str | None) -> str:
+    return "" if not text else Path(str(text).strip().replace("\\", "/")).stem.upper()
+
+
+def _runs_by_line(measurement: Measurement, module: str, lines: list[int]) -> list[tuple[int, int]]:
+    """(first, last) move indices where the moves on ``lines`` run in that order, of ``module``."""
+    moves = measurement.moves
+    found = []
+    for i, m in enumerate(moves):
+        if m.line != lines[0] or _module_name(m.module) != module:
+            continue
+        j = i + len(lines) - 1
+        if j < len(moves) and all(moves[i + k].line == lines[k]
+                                  and _module_name(moves[i + k].module) == module for k in range(len(lines))):
+            found.append((i, j))
+    return found
+
+
+def _runs_by_pose(measurement: Measurement, start, end, tolerance: float) -> list[tuple[int, int]]:
+    """(first, last) where a move starts at ``start`` and it or the next one ends at ``end``."""
+    moves = measurement.moves
+    found = []
+    for i, m in enumerate(moves):
+        if not m.is_move or float(np.abs(m.start_deg - start).max()) > tolerance:
+            continue
+        for j in (i, i + 1):
+            if j < len(moves) and float(np.abs(moves[j].end_deg - end).max()) <= tolerance:
+                found.append((i, j))
+                break
+    return found
+
+
+def measured(measurement: Measurement, module: str, lines: list[int], start, end,
+             tolerance: float = POSE_TOLERANCE_DEG) -> Measured | None:
+    """The move on ``lines`` (the via's and the move's, or the move's) of ``module`` in a recording."""
+    runs, how = _runs_by_line(measurement, module, lines), "motion info"
+    if not runs:
+        runs, how = _runs_by_pose(measurement, np.asarray(start), np.asarray(end), tolerance), "pose"
+    if not runs:
+        return None
+    moves = measurement.moves
+    durations = [moves[j].end_s - moves[i].start_s for i, j in runs]
+    has_energy = bool(measurement.torque_axes)
+    energies = [sum(moves[k].energy_j[ENERGY_MODEL] for k in range(i, j + 1)) for i, j in runs]
+    return Measured(float(np.mean(durations)), float(np.mean(energies)) if has_energy else None,
+                    len(runs), how)
+
+
+def via_moves(orig: Path, out: Path):
+    """(relative path, ORIG .src, OUT .src, via point, the move in OUT, the move in ORIG) for
+    every via point krlopt wrote in OUT."""
+    from ..emit.revert import via_points
+    from ..krl.parse import parse_program
+
+    outs = [out] if out.is_file() else sorted(p for p in out.rglob("*") if p.is_file()
+                                              and p.suffix.lower() == ".src")
+    for out_src in outs:
+        rel = Path(out_src.name) if out.is_file() else out_src.relative_to(out)
+        program = parse_program(out_src)
+        vias = via_points(program, strict=False)
+        if not vias:
+            continue
+        orig_src = orig if orig.is_file() else _matching(orig, rel)
+        if orig_src is None:
+            raise KrlDataError(f"{rel} has no original in {orig}", out_src)
+        original = parse_program(orig_src)
+        via_ids = {id(v.motion) for v in vias}
+        kept = [m for m in program.motions if id(m) not in via_ids]
+        if len(kept) != len(original.motions):
+            raise KrlDataError(f"{len(kept)} motions besides krlopt's via points, the original {orig_src} "
+                               f"has {len(original.motions)}: not the program optimize wrote from it",
+                               out_src)
+        index = {id(m): k for k, m in enumerate(kept)}
+        for via in vias:
+            yield rel, orig_src, out_src, via, via.following, original.motions[index[id(via.following)]]
+
+
+def _matching(folder: Path, rel: Path) -> Path | None:
+    direct = folder / rel
+    if direct.is_file():
+        return direct
+    key = rel.as_posix().lower()
+    return next((p for p in folder.rglob("*")
+                 if p.is_file() and p.relative_to(folder).as_posix().lower() == key), None)
+
+
+def check(before: Measurement, after: Measurement, orig: Path, out: Path, *, robot=None,
+          time_tolerance: float = 0.02, slack_s: float = 0.0,
+          pose_tolerance: float = POSE_TOLERANCE_DEG) -> CheckReport:
+    """Forecast and measured figures of every via point of OUT, with a verdict each."""
+    from .program import forecast, program_move
+
+    orig_root = orig if orig.is_dir() else orig.parent
+    out_root = out if out.is_dir() else out.parent
+    warnings = list(before.warnings) + list(after.warnings)
+    moves = []
+    for rel, orig_src, out_src, via, move_out, move_orig in via_moves(orig, out):
+        written_before = program_move(orig_src, move_orig.line, robot, orig_root)
+        written_after = program_move(out_src, move_out.line, robot, out_root)
+        fb, fa = forecast(written_before, robot), forecast(written_after, robot)
+        module = Path(out_src).stem.upper()
+        checked = CheckedMove(rel.as_posix(), module, "X" + via.name, via.line, move_out.line, move_orig.line,
+                              move_out.target, float(fb.duration_s), float(fa.duration_s),
+                              float(fb.energies[ENERGY_MODEL]), float(fa.energies[ENERGY_MODEL]))
+        checked.before = measured(before, module, [move_orig.line], written_before.start, written_before.end,
+                                  pose_tolerance)
+        checked.after = measured(after, module, [via.line, move_out.line], written_after.start,
+                                 written_after.end, pose_tolerance)
+        flag = move_orig.flag.options if move_orig.flag is not None else {}
+        slack = float(flag.get("slack", slack_s))
+        missing = [name for name, m in (("before", checked.before), ("after", checked.after)) if m is None]
+        if missing:
+            checked.reason = f"not found in the {' and '.join(missing)} recording (by line or by pose)"
+        else:
+            budget = max(time_tolerance * checked.before.duration_s, slack)
+            checked.budget_s = budget
+            change = checked.measured_change_s
+            if change > budget:
+                checked.verdict = "revert"
+                checked.reason = f"costs {change:+.2f} s, over the {budget:.3f} s tolerance: revert"
+            else:
+                checked.verdict = "kept"
+                checked.reason = f"{change:+.3f} s, within the {budget:.3f} s tolerance"
+        moves.append(checked)
+    if not moves:
+        warnings.append(f"{out}: no via point krlopt wrote")
+    return CheckReport(str(before.path), str(after.path), str(orig), str(out), moves, time_tolerance,
+                       warnings)

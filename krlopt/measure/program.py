@@ -1,0 +1,55 @@
+"""A program's move as written, and the model's forecast of it (what optimize forecast).
+
+Used by ``measure --program`` and by ``check``: the move at a line of a program, its start from
+the start analysis of the whole backup (as optimize does), and the controller's motion run on
+the program's PTP motions with its VEL, ACC and blends (and krlopt's via with its own PDAT).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+
+def program_move(path, line: int, robot, root):
+    """The move at ``line`` of ``path`` as written (:class:`~krlopt.jointspace.WrittenMove`), its
+    start analysed with the tree of the backup ``root`` as optimize does."""
+    from ..jointspace import move_at_line
+    from ..krl.config import load_config
+    from ..krl.discover import find_config
+    from ..krl.parse import parse_program
+    from ..krl.tree import trees_by_src
+    from ..robot.description import load_robot
+
+    src = Path(path)
+    program = parse_program(src)
+    # the tree analyses the program it is given with the whole backup (calls into other files,
+    # GLOBAL points, $config.dat) as optimize sees it, and sets program.tree
+    tree = trees_by_src([root], programs=[program]).get(src.resolve())
+    config_path = find_config(src, [root]) or (tree.config_for(src) if tree is not None else None)
+    config = load_config(config_path) if config_path is not None else None
+    return move_at_line(load_robot(robot), program, line, config)
+
+
+def program_segments(written):
+    """The PTP motions of a program's move as written: the move (VEL, ACC), or krlopt's via
+    with its own PDAT and blend, then the move."""
+    from ..motion.base import VIA_APPROX
+    from ..optimize.executed import MoveSpec
+
+    spec = MoveSpec(written.vel_percent, written.acc_percent, written.approx,
+                    written.via_approx or VIA_APPROX)
+    if written.via is None:
+        return spec.original(written.end)
+    return spec.rewritten(written.via, written.end, written.via_vel_percent, written.via_acc_percent)
+
+
+def forecast(written, robot=None, step: float | None = None):
+    """The controller's motion of the written move: a :class:`~krlopt.motion.simulate.Simulation`
+    (``duration_s``, ``energies``), with the program's load, friction and weight compensation."""
+    from ..motion.controller import ControllerMotion
+    from ..motion.simulate import DEFAULT_STEP_S, simulate_motion
+    from ..robot.dynamics import build_dynamics
+
+    dyn = build_dynamics(robot, payload=written.context.load)
+    motion = ControllerMotion.from_description(dyn.desc)
+    return simulate_motion(dyn, motion, written.start, program_segments(written), step or DEFAULT_STEP_S)

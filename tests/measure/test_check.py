@@ -1,0 +1,117 @@
+"""`krlopt check`: forecast beside measured, per via point, on recordings of a stand-in robot
+(tests/measure/trace_sim.py: sin^2-ramped synchronous moves, not krlopt's controller model)."""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import pytest
+from click.testing import CliRunner
+
+from krlopt.cli import cli
+from krlopt.measure.program import program_move
+from krlopt.measure.trace_writer import write_trace
+from tests.conftest import SAMPLES, tree_hash
+
+from .trace_sim import SimMove, simulate
+
+ORIG = SAMPLES / "palettieren"
+
+
+def _run(*args):
+    return CliRunner().invoke(cli, [str(a) for a in args])
+
+
+@pytest.fixture(scope="module")
+def out(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("check") / "out"
+    done = _run("optimize", ORIG, "-o", folder, "--all-ptp", "--no-progress", "--jobs", "1")
+    assert done.exit_code == 0, done.output
+    return folder
+
+
+def _poses(out):
+    a_before = program_move(ORIG / "Umsetzen.src", 10, None, ORIG)
+    b_before = program_move(ORIG / "Umsetzen.src", 15, None, ORIG)
+    a_after = program_move(out / "Umsetzen.src", 11, None, out)
+    b_after = program_move(out / "Umsetzen.src", 17, None, out)
+    assert a_after.via is not None and b_after.via is not None
+    return a_before, b_before, a_after, b_after
+
+
+def _recordings(tmp_path, out, prog=True, a_change=-0.15, b_change=+0.10):
+    """BEFORE: move A (line 10), a move back, move B (line 15); AFTER: the via of each, then
+    the move, planned ``a_change``/``b_change`` s longer in total than the original."""
+    a, b, a2, b2 = _poses(out)
+    plan_a, plan_b = 2.6, 1.4
+    before = simulate([SimMove(a.end, plan_a, line=10), SimMove(b.start, 1.0, line=12),
+                       SimMove(b.end, plan_b, line=15)], start_deg=a.start, module="UMSETZEN", seed=4)
+    half_a, half_b = (plan_a + a_change) / 2, (plan_b + b_change) / 2
+    after = simulate([SimMove(a2.via, half_a, pause_s=0.0, line=9), SimMove(a2.end, half_a, line=11),
+                      SimMove(b.start, 1.0, line=13),
+                      SimMove(b2.via, half_b, pause_s=0.0, line=16), SimMove(b2.end, half_b, line=17)],
+                     start_deg=a.start, module="UMSETZEN", seed=5)
+    for name, sim in (("before", before), ("after", after)):
+        write_trace(tmp_path / name, sim.t, sim.q_deg, sim.tau_nm, sim.events, prog=prog)
+    return tmp_path / "before", tmp_path / "after"
+
+
+@pytest.mark.parametrize("prog", [True, False], ids=["motion-info", "pose"])
+def test_verdicts_exit_3_and_the_report_revert_reads(out, tmp_path, prog):
+    before, after = _recordings(tmp_path, out, prog=prog)
+    report = tmp_path / "check.json"
+    result = _run("check", before, after, "--orig", ORIG, "--out", out, "--report", report)
+    assert result.exit_code == 3, result.output
+    text = result.stdout
+    assert "kept" in text and "over the" in text and ": revert" in text
+    doc = json.loads(report.read_text())
+    assert doc["report"] == "krlopt check"
+    by_line = {m["line"]: m for m in doc["moves"]}
+    a, b = by_line[11], by_line[17]
+    assert a["verdict"] == "kept" and b["verdict"] == "revert"
+    assert a["before"]["matched_by"] == ("motion info" if prog else "pose")
+    # the forecast is optimize's (its report: 2.695 s -> -0.017 s, 1.428 s -> +0.029 s)
+    assert a["forecast_before_s"] == pytest.approx(2.695, abs=0.002)
+    assert a["forecast_change_s"] == pytest.approx(-0.017, abs=0.002)
+    assert b["forecast_change_s"] == pytest.approx(0.029, abs=0.002)
+    # measured: the simulator's plan change, plus the via motion's start delay (20-80 ms)
+    assert -0.15 < a["measured_change_s"] < -0.03
+    assert 0.10 < b["measured_change_s"] < 0.22
+    assert b["budget_s"] == pytest.approx(0.02 * b["before"]["duration_s"])
+    assert f"{b['measured_change_s']:+.2f} s, over the {b['budget_s']:.3f} s tolerance: revert" in b["reason"]
+    assert doc["revert"] == [{"file": "Umsetzen.src", "via_point": "XViaJustOptUp2", "line": 17}]
+    # revert --from-check takes out exactly that one
+    copy = tmp_path / "copy"
+    shutil.copytree(out, copy)
+    done = _run("revert", copy, "--from-check", report)
+    assert done.exit_code == 0, done.output
+    src = (copy / "Umsetzen.src").read_text()
+    assert "XViaJustOptUp2" not in src and "XViaJustOptUp " in src
+
+
+def test_all_kept_exits_0_with_json(out, tmp_path):
+    before, after = _recordings(tmp_path, out, a_change=-0.15, b_change=-0.12)
+    result = _run("check", before, after, "--orig", ORIG, "--out", out, "--format", "json")
+    assert result.exit_code == 0, result.output
+    doc = json.loads(result.stdout)
+    assert [m["verdict"] for m in doc["moves"]] == ["kept", "kept"] and doc["revert"] == []
+    assert all(m["measured_saving_j"] is not None for m in doc["moves"])
+
+
+def test_slack_widens_the_budget(out, tmp_path):
+    before, after = _recordings(tmp_path, out)
+    result = _run("check", before, after, "--orig", ORIG, "--out", out, "--slack", "0.3")
+    assert result.exit_code == 0, result.output
+
+
+def test_a_move_missing_from_a_recording_is_said(out, tmp_path):
+    a, b, a2, b2 = _poses(out)
+    sim = simulate([SimMove(a.end, 2.6, line=10)], start_deg=a.start, module="UMSETZEN")
+    _, after = _recordings(tmp_path, out)
+    write_trace(tmp_path / "only_a", sim.t, sim.q_deg, sim.tau_nm, sim.events)
+    before_hash = tree_hash(out)
+    result = _run("check", tmp_path / "only_a", after, "--orig", ORIG, "--out", out)
+    assert result.exit_code == 1, result.output
+    assert "not found in the before recording" in result.stdout
+    assert tree_hash(out) == before_hash
