@@ -37,8 +37,10 @@ AXES = 6
 
 _FILE = re.compile(r"^(?P<prefix>.+?)_(?P<module>KRCIpo|NextGenDrive#\d+|PROG)\.(?:dat|r64|trc|txt)$",
                    re.IGNORECASE)
-_AXIS_POS = re.compile(r"^AxisPos_?Act_?([1-6])(?:\s*\[.*\])?$", re.IGNORECASE)
-_GEAR_TORQUE = re.compile(r"^GearTorq_?Act_?([1-6])(?:\s*\[.*\])?$", re.IGNORECASE)
+_AXIS_POS = re.compile(r"^(?:AxisPos|Achspos(?:ition)?)[_ ]?(?:Act|Ist)[_ ]?A?([1-6])(?:\s*\[.*\])?$",
+                       re.IGNORECASE)
+_GEAR_TORQUE = re.compile(r"^(?:GearTorq(?:ue)?|Getriebemoment)[_ ]?(?:Act|Ist)[_ ]?A?([1-6])(?:\s*\[.*\])?$",
+                          re.IGNORECASE)
 _DRIVE_POS = re.compile(r"^(?:Ist[-_ ]?position|Act(?:ual)?[-_ ]?position|Position[-_ ]?Act(?:ual)?)"
                         r"(?:\s*\[.*\])?$", re.IGNORECASE)
 _OVERRIDE_CHANNEL = re.compile(r"(?:^|[_$ ])(?:OV_?PRO|Override)", re.IGNORECASE)
@@ -197,8 +199,9 @@ def _prefix_files(prefix: Path) -> dict[str, Path]:
     if not folder.is_dir():
         return {}
     start = prefix.name.lower() + "_"
+    # <prefix>_<module>.<ext>, the module without "_": rec_KRCIpo.dat, not rec_2_KRCIpo.dat
     return {p.name.lower(): p for p in sorted(folder.iterdir())
-            if p.is_file() and p.name.lower().startswith(start)}
+            if p.is_file() and p.name.lower().startswith(start) and "_" not in p.stem[len(start):]}
 
 
 def _decode(data: bytes) -> str:
@@ -289,6 +292,8 @@ def read_module(dat: str | Path) -> TraceModule:
     tname = tkeys[200]
     step = _number(tkeys, 241, dat, tline, tname)
     start = _number(tkeys, 240, dat, tline, tname) if 240 in tkeys else 0.0
+    if tkeys.get(202, "").strip().lower() == "ms":
+        step, start = step / 1000.0, start / 1000.0
     if not step > 0:
         raise KrlDataError(f"time channel {tname!r}: sample period (241) {step} is not positive", dat, tline)
     counts = {}

@@ -180,3 +180,28 @@ def test_robot_type_check(recording):
     assert robot_type_mismatch(rec, desc) is None
     rec.robot_type = "#KR3R540 C4SR"
     assert "KR3R540" in robot_type_mismatch(rec, desc)
+
+
+def test_two_recordings_in_one_folder_keep_apart(tmp_path):
+    t, q, tau, events = motion()
+    write_trace(tmp_path / "rec", t, q, tau, events, gear_ratio=RATIO)
+    write_trace(tmp_path / "rec_2", t, q + 1.0, None, events, gear_ratio=RATIO, drives=())
+    one, two = read_trace(tmp_path / "rec", gear_ratio=RATIO), read_trace(tmp_path / "rec_2_PROG.TXT")
+    assert one.torque_axes == [1, 2] and two.torque_axes == []
+    assert all("rec_2" not in f for f in one.files)
+    assert two.q_deg[0, 1] == pytest.approx(-89.0)
+
+
+def test_german_names_a_time_channel_in_ms_and_utf8(tmp_path):
+    t, q, tau, events = motion()
+    write_trace(tmp_path / "r", t, q, tau, events, drives=())
+    path = tmp_path / "r_KRCIpo.dat"
+    text = path.read_bytes().decode("latin-1")
+    text = text.replace("AxisPos_Act", "Achsposition_Ist_A").replace("GearTorq_Act", "Getriebemoment_Ist_A")
+    text = text.replace("202,s\r\n", "202,ms\r\n").replace("241,0.012\r\n", "241,12.0\r\n")
+    path.write_bytes(text.encode("utf-8"))  # the degree sign as two bytes
+    rec = read_trace(tmp_path / "r")
+    assert rec.step_s == pytest.approx(0.012)
+    assert rec.torque_axes == [1, 2]
+    expected = np.column_stack([np.interp(rec.t, t, q[:, j]) for j in range(6)])
+    np.testing.assert_allclose(rec.q_deg, expected, atol=1e-9)

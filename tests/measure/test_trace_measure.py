@@ -126,3 +126,24 @@ def test_a_damaged_recording_is_an_error_naming_the_file(tmp_path):
     out = CliRunner().invoke(main, ["measure", str(prefix)])
     assert out.exit_code != 0
     assert "rec_NextGenDrive#2.dat" in out.output and "rec_NextGenDrive#2.r64" in out.output
+
+
+def test_blended_motions_meet_where_the_next_one_starts(tmp_path):
+    """A via blended into the move (the next START comes while the axes still move): two moves
+    that meet, together from the first onset to the standstill."""
+    from krlopt.measure.trace import MotionInfo
+
+    from .trace_sim import profile
+
+    t = np.arange(0.0, 3.0, 0.001)
+    a, c = np.array([0.0, -90.0, 90.0, 0.0, 45.0, 0.0]), np.array([50.0, -60.0, 80.0, 20.0, 10.0, 60.0])
+    q = a + (c - a) * profile((t - 0.55) / 1.6)[:, None]
+    events = [MotionInfo(0.5, "START", "PTP", "CELL", "CELL", 9, "XVIA", end_time_s=1.3),
+              MotionInfo(1.2, "START", "PTP", "CELL", "CELL", 11, "XP1", end_time_s=2.2)]
+    write_trace(tmp_path / "b", t, q, None, events, gear_ratio=RATIO)
+    result = load_measurement(tmp_path / "b")
+    first, second = result.moves
+    assert first.start_s == pytest.approx(0.55, abs=0.02)
+    assert first.end_s == pytest.approx(1.2, abs=0.005) and second.start_s == pytest.approx(1.2, abs=0.005)
+    assert second.end_s == pytest.approx(2.15, abs=0.02)
+    assert any("no torque channel" in w for w in result.warnings)
