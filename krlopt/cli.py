@@ -13,7 +13,7 @@ import sys
 import click
 
 from . import __version__
-from .commands import check, diff, fk_ik, fleet, measure, optimize, revert, review, scan, simulate
+from .commands import calibrate, check, diff, fk_ik, fleet, measure, optimize, revert, review, scan, simulate
 from .commands._common import CommandError
 from .errors import KrlError
 
@@ -56,6 +56,7 @@ for _command in (
     measure.command,
     revert.command,
     check.command,
+    calibrate.command,
 ):
     cli.add_command(_command)
 

@@ -84,7 +84,9 @@ class CalibrationResult:
     cost: float
     samples: int
     sources: list[str]
-    fitted: list = field(default_factory=list, repr=False)  # (recording, window, run, model run) for plots
+    fitted: list = field(default_factory=list, repr=False)  # (recording, window, run, model run, shift)
+    cases: list = field(default_factory=list, repr=False)  # the fitted cases and their time shifts
+    shifts: list = field(default_factory=list, repr=False)
 
     @property
     def rms_deg(self) -> float:
@@ -395,4 +397,15 @@ def calibrate(recordings_and_runs, desc, forms=FORMS, blends=None) -> Calibratio
             r.torque_rms_nm = [None if np.isnan(v) else round(float(v), 2) for v in row]
     sources = sorted({c.rec.path for c in cases})
     return CalibrationResult(motion, friction, constants, residuals, costs, float(2.0 * res.cost),
-                             int(res.fun.size), sources, fitted)
+                             int(res.fun.size), sources, fitted, cases, list(x[prob.n_const:]))
+
+
+def run_misfit(par, case, shift) -> tuple[float, float]:
+    """(position RMS [deg], duration error [s]) of the model ``par`` on one fitted case."""
+    m = ControllerMotion(par).run(case.dyn, case.start, list(case.run.segments), tool=case.run.tool,
+                                  step=case.rec.dt)
+    sl = slice(case.win.first, case.win.last + 1)
+    tm = case.rec.t[sl] - case.rec.t[case.win.depart] + shift
+    q = np.column_stack([np.interp(tm, m.t, m.q[:, j], left=m.q[0, j], right=m.q[-1, j]) for j in range(6)])
+    rms = float(np.sqrt(np.mean((case.rec.q_deg[sl] - q) ** 2)))
+    return rms, _arrival(m.t, m.q) - shift - case.measured_s

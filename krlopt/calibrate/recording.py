@@ -58,19 +58,17 @@ def _is_kuka_trace(path: Path) -> bool:
     return not path.exists() and bool(list(path.parent.glob(path.name + "_*")))
 
 
-def read_recording(path) -> Recorded:
-    """Read one recording (CSV, RSI log or KUKA.Trace) into :class:`Recorded`."""
+def read_recording(path, desc=None) -> Recorded:
+    """Read one recording (CSV, RSI log or KUKA.Trace; its drives' gear ratios from ``desc``)."""
     from ..measure.read import Trace, read_trace
     from ..measure.signal import process
 
     path = Path(path)
     robot_type = None
     if _is_kuka_trace(path):
-        try:
-            from ..measure.trace import read_trace as read_kuka
-        except ImportError:
-            raise KrlDataError("a KUKA.Trace recording: this krlopt reads CSV and RSI only", path) from None
-        rec = read_kuka(path)
+        from ..measure.trace import read_trace as read_kuka
+
+        rec = read_kuka(path, robot=desc)
         tau = np.asarray(rec.tau_nm, float)
         trace = Trace(str(path), np.asarray(rec.t, float), np.asarray(rec.q_deg, float),
                       np.nan_to_num(tau), np.arange(1, len(rec.t) + 1))

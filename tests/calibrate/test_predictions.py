@@ -1,0 +1,120 @@
+"""#22 done-when: a description calibrated on ONE recording of a four-move program of a robot
+krlopt does not know (tools/synthetic_robot.py, CSV at 4 ms) predicts unseen via programs on
+those poses on that robot (duration to standstill within max(0.03 s, 2 %), energy within 5 %),
+and optimised with it the thesis cell's via point saves >= 8 % at <= +0.03 s on that robot.
+
+The robot is another controller (its own S-curve, grouped torque shares with rotor inertia and
+caps, a quintic blend, a moving average followed by a first-order lag, Stribeck friction, noise):
+the figures are the calibration's error, not a round trip.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tests.conftest import SAMPLES
+
+from .conftest import POSES
+
+# the unseen programs: start -> via (PTP ... C_DIS, APO_DIST 500, as krlopt writes its via) -> end;
+# vias about the middle, the arm's axes +-15 deg and the wrist's +-5 deg off it (seed 7)
+PAIRS = [("START", "HOME"), ("HOME", "START"), ("P1", "HOME"), ("P1", "START"),
+         ("START", "WRIST"), ("WRIST", "HOME"), ("P1", "WRIST"), ("WRIST", "START")]
+
+
+def via_programs():
+    rng = np.random.default_rng(7)
+    out = []
+    for a, b in PAIRS:
+        via = 0.5 * (POSES[a] + POSES[b]) + rng.uniform(-1, 1, 6) * np.array([15, 15, 15, 5, 5, 5])
+        out.append((a, b, via))
+    return out
+
+
+def predicted(overlay, start, via, end):
+    from krlopt.motion.base import Approximation, PtpSegment
+    from krlopt.motion.controller import ControllerMotion
+    from krlopt.motion.simulate import simulate_motion
+    from krlopt.robot.description import load_robot
+    from krlopt.robot.dynamics import build_dynamics
+
+    desc = load_robot(overlay)
+    segments = [PtpSegment(via, approx=Approximation("cdis", 500.0)), PtpSegment(end)]
+    sim = simulate_motion(build_dynamics(desc), ControllerMotion.from_description(desc), start, segments)
+    return sim.duration_s, sim.energies["dc-bus"]
+
+
+def errors(robot, overlay, programs):
+    from tools.synthetic_robot import Move
+
+    rows = []
+    for a, b, via in programs:
+        t_robot, e_robot = robot.program(POSES[a], [Move(via, blend=("cdis", 500.0)), Move(POSES[b])])
+        t_model, e_model = predicted(overlay, POSES[a], via, POSES[b])
+        allowed = max(0.03, 0.02 * t_robot)
+        rows.append((f"{a}->{b}", t_model - t_robot, allowed, (e_model - e_robot) / e_robot))
+    return rows
+
+
+def test_the_recorded_runs_are_met_and_the_constants_found_where_the_recording_shows_them(quick_overlay):
+    _, doc = quick_overlay
+    for run in doc["residuals"]:  # duration departure -> standstill
+        assert abs(run["duration_model_s"] - run["duration_measured_s"]) < 0.02, run
+    by_name = {c["name"]: c for c in doc["constants"]}
+    # the robot's wrist caps 330 / 300 deg/s^2 (A4 / A5 lead a recorded move; A6 never does)
+    assert by_name["acceleration_cap_deg_s2[A4]"]["value"] == pytest.approx(330.0, rel=0.05)
+    assert by_name["acceleration_cap_deg_s2[A5]"]["value"] == pytest.approx(300.0, rel=0.05)
+    assert by_name["acceleration_cap_deg_s2[A6]"]["sigma"] is None  # not seen: a lower bound
+    assert by_name["acceleration_cap_deg_s2[A6]"]["value"] <= 520.0
+    # friction: the robot's Coulomb + its Stribeck excess lies above the fitted Coulomb
+    coulomb = np.array([150.0, 190.0, 120.0, 32.0, 24.0, 13.0])
+    fitted = np.array([by_name[f"coulomb_nm[A{i}]"]["value"] for i in range(1, 7)])
+    assert np.all(np.abs(fitted / coulomb - 1) < 0.15), fitted
+    assert doc["friction"] is not None and doc["motion"]["blend"] == "superpose"
+
+
+def test_quick_two_unseen_via_programs_hold_on_the_robot(robot, quick_overlay):
+    overlay, _ = quick_overlay
+    for name, dt, allowed, de in errors(robot, overlay, via_programs()[:2]):
+        assert abs(dt) <= allowed, (name, dt)
+        assert abs(de) <= 0.05, (name, de)
+
+
+@pytest.mark.slow
+def test_eight_unseen_via_programs_hold_on_the_robot(robot, full_overlay):
+    overlay, _ = full_overlay
+    rows = errors(robot, overlay, via_programs())
+    bad = [r for r in rows if abs(r[1]) > r[2] or abs(r[3]) > 0.05]
+    assert not bad, "\n".join(f"{n}: dt {dt:+.3f} s (allowed {a:.3f}), dE {100 * de:+.1f} %"
+                              for n, dt, a, de in rows)
+
+
+def thesis_cell_on_robot(robot, overlay, tmp_path):
+    """optimize the thesis cell with the overlay, then run the written program on the robot:
+    (saving, time change) of the via program against the original."""
+    from click.testing import CliRunner
+
+    from krlopt.cli import cli
+    from krlopt.measure.program import program_move
+    from tools.synthetic_robot import Move
+
+    out = tmp_path / "out"
+    result = CliRunner().invoke(cli, ["optimize", str(SAMPLES / "kleben_seitenwand"), "--robot", str(overlay),
+                                      "-o", str(out)])
+    assert result.exit_code == 0, result.output
+    src = out / "KlebenSeitenwand.src"
+    line = next(n for n, text in enumerate(src.read_text(encoding="latin-1").splitlines(), 1)
+                if text.strip().upper() == "PTP XHOME" and n > 70)
+    w = program_move(src, line, str(overlay), out)
+    assert w.via is not None
+    t0, e0 = robot.program(w.start, [Move(w.end, w.vel_percent, w.acc_percent)])
+    blend = (w.via_approx.mode, w.via_approx.value)
+    t1, e1 = robot.program(w.start, [Move(w.via, w.via_vel_percent, w.via_acc_percent, blend=blend),
+                                     Move(w.end, w.vel_percent, w.acc_percent)])
+    return (e0 - e1) / e0, t1 - t0
+
+
+def test_the_thesis_cell_optimised_with_the_calibration_saves_on_the_robot(robot, quick_overlay, tmp_path):
+    saving, dt = thesis_cell_on_robot(robot, quick_overlay[0], tmp_path)
+    assert saving >= 0.08 and dt <= 0.03, (saving, dt)
