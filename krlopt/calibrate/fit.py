@@ -118,7 +118,10 @@ def cases_of(recordings_and_runs, desc) -> list[_Case]:
             measured = _arrival(rec.t[sl], rec.q_deg[sl]) - rec.t[win.depart]
             out.append(_Case(rec, run, win, dyn, start, measured))
     if not out:
-        raise ValueError("no run of the program moves in the recording(s)")
+        from ..errors import KrlDataError
+
+        raise KrlDataError("no run of the program moves in the recording (every target is where the "
+                           "robot stands)", recordings_and_runs[0][0].path if recordings_and_runs else None)
     return out
 
 

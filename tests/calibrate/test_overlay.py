@@ -75,9 +75,11 @@ def test_simulate_takes_an_overlay_as_robot(tmp_path):
 
     from krlopt.cli import cli
 
-    over = _write(tmp_path / "slow.toml", '[overlay]\nbase = "kr210-r2700-2"\n[motion]\nacc_torque_share = 0.2\n')
+    over = _write(tmp_path / "slow.toml",
+                  '[overlay]\nbase = "kr210-r2700-2"\n[motion]\nacc_torque_share = 0.2\n')
     args = ["simulate", "--start", "{A1 -53.8,A2 -70.34,A3 98.82,A4 -69.87,A5 -58.7,A6 55.7}",
-            "--end", "{A1 -7.61,A2 -119.27,A3 88.49,A4 10.27,A5 32.41,A6 -10.19}", "--no-via", "--format", "json"]
+            "--end", "{A1 -7.61,A2 -119.27,A3 88.49,A4 10.27,A5 32.41,A6 -10.19}", "--no-via",
+            "--format", "json"]
     base = CliRunner().invoke(cli, args)
     slow = CliRunner().invoke(cli, args + ["--robot", str(over)])
     assert base.exit_code == 0 and slow.exit_code == 0, base.output + slow.output
