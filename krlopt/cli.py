@@ -13,7 +13,7 @@ import sys
 import click
 
 from . import __version__
-from .commands import diff, fk_ik, fleet, measure, optimize, review, scan, simulate
+from .commands import calibrate, check, diff, fk_ik, fleet, measure, optimize, revert, review, scan, simulate
 from .commands._common import CommandError
 from .errors import KrlError
 
@@ -73,6 +73,9 @@ for _command in (
     fk_ik.ik_command,
     fleet.command,
     measure.command,
+    revert.command,
+    check.command,
+    calibrate.command,
 ):
     cli.add_command(_command)
 

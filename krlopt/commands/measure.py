@@ -5,6 +5,7 @@ from __future__ import annotations
 import click
 
 from ..errors import KrlError
+from ..measure.program import program_move, program_segments
 from ..motion.base import MOTION_MODELS
 from ..motion.energy import ENERGY_MODELS
 from ._common import CommandError, axes_from_option, finite, format_option, implied_motion, json_dumps
@@ -37,6 +38,9 @@ from ._common import CommandError, axes_from_option, finite, format_option, impl
               help="RSI element holding the axis angles as attributes A1..A6.")
 @click.option("--strict", is_flag=True,
               help="An unreadable RSI line is an error (default: skipped, counted, warned).")
+@click.option("--override", "override_pct", type=click.FloatRange(min=0, min_open=True, max=100),
+              default=None, metavar="PCT", help="KUKA.Trace: the program override the recording ran "
+              "at, where it does not carry it itself [default: the recording's, else 100].")
 @click.option("--compare", nargs=2, metavar="START END", default=None,
               help="Simulate START -> END (KRL axis aggregates, degrees) with the model and show it "
                    "beside the matching measured move.")
@@ -48,6 +52,10 @@ from ._common import CommandError, axes_from_option, finite, format_option, impl
               help="With --compare: simulated duration, and the move matched is the one whose "
                    "duration is closest [default: the move whose start/end angles are closest, "
                    "simulated with its measured duration].")
+@click.option("--pose-tolerance", "pose_tolerance", type=click.FloatRange(min=0), default=2.0,
+              show_default=True, metavar="DEG",
+              help="With --compare/--program: a move matched by pose or duration must start and end "
+                   "within this of the poses compared; otherwise an error names the closest move.")
 @click.option("--move", "move_number", type=click.IntRange(min=1), default=None, metavar="N",
               help="With --compare: compare with move N (1-based).")
 @click.option("--program", "program_path", type=click.Path(exists=True, dir_okay=False), default=None,
@@ -74,16 +82,20 @@ from ._common import CommandError, axes_from_option, finite, format_option, impl
                    "runs for the program as written, as optimize forecasts it; polynomial, the thesis' "
                    "fixed-duration polynomial, is implied by --model thesis2023 and --duration].")
 def command(log, fmt, plot, threshold_w, release_w, min_duration, merge_gap, cutoff_hz, order, torque_tag,
-            angle_tag, strict, compare, via, duration, move_number, program_path, program_line, program_root,
-            robot, model, no_compensation, no_friction, energy_model, motion_name) -> None:
+            angle_tag, strict, override_pct, compare, via, duration, pose_tolerance, move_number,
+            program_path, program_line, program_root, robot, model, no_compensation, no_friction,
+            energy_model, motion_name) -> None:
     """Energy of the moves recorded on the robot, per energy model.
 
     LOG is a CSV with columns time_s, a1..a6 (deg) and tau1..tau6 (gear-output torque, Nm),
     ',' or ';' separated, or a log of KUKA RSI XML telegrams, one <Rob> element per line
     (angles in <AIPos A1=.. ..>, torques in <Torque A1=.. ..> or --torque-tag, time from
-    <IPOC> in ms). Speeds come from the difference quotient, filtered by a zero-phase
-    Butterworth low pass (--cutoff, --order); power P = tau * speed per axis; moves are where
-    the summed |power| exceeds --threshold. Energies: dc-bus, per-axis and regen (J).
+    <IPOC> in ms), or a KUKA.Trace recording given by any of its files or its prefix
+    (NAME_KRCIpo.dat, NAME_NextGenDrive#1.dat, NAME_PROG.TXT, or NAME). Speeds come from the
+    difference quotient, filtered by a zero-phase Butterworth low pass (--cutoff, --order);
+    power P = tau * speed per axis; moves are where the summed |power| exceeds --threshold
+    (KUKA.Trace: one move per motion of its PROG.TXT, else by axis motion). Energies: dc-bus,
+    per-axis and regen (J).
 
     With --compare START END the model simulates that move and its figures are shown beside
     the matched measured move, with the error in % ((simulated - measured) / measured).
@@ -109,15 +121,16 @@ def command(log, fmt, plot, threshold_w, release_w, min_duration, merge_gap, cut
     try:
         if program_path is not None:
             root = _program_root(program_path, program_root)
-            written = _program_move(program_path, program_line, robot, root)
+            written = program_move(program_path, program_line, robot, root)
             start, end, via_deg, payload = written.start, written.end, written.via, written.context.load
             if motion_name == "polynomial" and duration is None:
                 duration = written.duration_s  # the flag's duration=, if any
-            segments = _program_segments(written)
+            segments = program_segments(written)
         document, text, warnings = _run(log, plot, threshold_w, release_w, min_duration, merge_gap,
                                         cutoff_hz, order, torque_tag, angle_tag, strict, start, end,
                                         via_deg, duration, move_number, robot, model, not no_compensation,
-                                        payload, by_pose=program_path is not None,
+                                        payload, by_pose=program_path is not None, override_pct=override_pct,
+                                        pose_tolerance=pose_tolerance,
                                         friction=not no_friction, energy_model=energy_model,
                                         motion_name=motion_name, segments=segments)
     except KrlError as exc:
@@ -130,18 +143,18 @@ def command(log, fmt, plot, threshold_w, release_w, min_duration, merge_gap, cut
 def _run(log, plot, threshold_w, release_w, min_duration, merge_gap, cutoff_hz, order, torque_tag,
          angle_tag, strict, start, end, via_deg, duration, move_number, robot, model, compensation,
          payload=None, by_pose=False, friction=True, energy_model="dc-bus", motion_name="controller",
-         segments=None):
+         segments=None, override_pct=None, pose_tolerance=2.0):
     from ..measure.compare import compare as compare_move
-    from ..measure.measure import measure
-    from ..measure.read import read_trace
+    from ..measure.load import load_measurement
     from ..measure.segment import Segmentation
     from ..report.measurement_plot import plot_measurement
     from ..robot.dynamics import build_dynamics
 
-    trace = read_trace(log, torque_tag=torque_tag, angle_tag=angle_tag, strict=strict)
     settings = Segmentation(threshold_w=threshold_w, release_w=release_w, min_duration_s=min_duration,
                             merge_gap_s=merge_gap)
-    result = measure(trace, settings, cutoff_hz=cutoff_hz, order=order)
+    result = load_measurement(log, settings, cutoff_hz=cutoff_hz, order=order, robot=robot,
+                              override_pct=override_pct, torque_tag=torque_tag, angle_tag=angle_tag,
+                              strict=strict)
     document = result.to_dict()
     comparison = None
     if start is not None:
@@ -153,7 +166,8 @@ def _run(log, plot, threshold_w, release_w, min_duration, merge_gap, cutoff_hz, 
 
             motion = ControllerMotion.from_description(dyn.desc)
         comparison = compare_move(result, start, end, via_deg=via_deg, duration=duration, number=move_number,
-                                  dynamics=dyn, by_pose=by_pose, motion=motion, segments=segments)
+                                  dynamics=dyn, by_pose=by_pose, motion=motion, segments=segments,
+                                  pose_tolerance_deg=pose_tolerance)
         document["compare"] = comparison.to_dict()
         document["compare"]["energy_model"] = energy_model
         document["compare"]["motion"] = motion_name
@@ -175,55 +189,23 @@ def _program_root(path, root):
     return Path(root)
 
 
-def _program_segments(written):
-    """The PTP motions of a program's move as written: the move (VEL, ACC), or krlopt's via
-    with its own PDAT and blend, then the move."""
-    from ..motion.base import VIA_APPROX
-    from ..optimize.executed import MoveSpec
-
-    spec = MoveSpec(written.vel_percent, written.acc_percent, written.approx,
-                    written.via_approx or VIA_APPROX)
-    if written.via is None:
-        return spec.original(written.end)
-    return spec.rewritten(written.via, written.end, written.via_vel_percent, written.via_acc_percent)
-
-
-def _program_move(path, line, robot, root):
-    """The move at ``line`` of ``path`` as written (:class:`~krlopt.jointspace.WrittenMove`), its
-    start analysed with the tree of the backup ``root`` as optimize does."""
-    from pathlib import Path
-
-    from ..jointspace import move_at_line
-    from ..krl.config import load_config
-    from ..krl.discover import find_config
-    from ..krl.parse import parse_program
-    from ..krl.tree import trees_by_src
-    from ..robot.description import load_robot
-
-    src = Path(path)
-    program = parse_program(src)
-    # the tree analyses the program it is given with the whole backup (calls into other files,
-    # GLOBAL points, $config.dat) as optimize sees it, and sets program.tree
-    tree = trees_by_src([root], programs=[program]).get(src.resolve())
-    config_path = find_config(src, [root]) or (tree.config_for(src) if tree is not None else None)
-    config = load_config(config_path) if config_path is not None else None
-    return move_at_line(load_robot(robot), program, line, config)
-
-
 def _fmt(value, spec=".1f") -> str:
     return "-" if value is None else format(value, spec)
 
 
 def _table(doc: dict) -> str:
-    lines = [f"{doc['file']}: {doc['samples']} samples every {doc['step_s'] * 1e3:.3g} ms, "
-             f"{len(doc['moves'])} move(s) above {doc['threshold_w']:g} W"]
-    lines.append(f"{'move':>4} {'start_s':>8} {'end_s':>8} {'dur_s':>6} {'dc-bus_J':>9} {'per-axis_J':>10} "
-                 f"{'regen_J':>9} {'peak_W':>8}")
-    for m in doc["moves"]:
-        e = m["energy_j"]
-        lines.append(f"{m['move']:>4} {m['start_s']:>8.3f} {m['end_s']:>8.3f} {m['duration_s']:>6.3f} "
-                     f"{e['dc-bus']:>9.1f} {e['per-axis']:>10.1f} {e['regen']:>9.1f} "
-                     f"{round(m['peak_power_w']):>8d}")
+    if doc.get("format") == "kuka-trace":
+        lines = [_trace_table(doc)]
+    else:
+        lines = [f"{doc['file']}: {doc['samples']} samples every {doc['step_s'] * 1e3:.3g} ms, "
+                 f"{len(doc['moves'])} move(s) above {doc['threshold_w']:g} W"]
+        lines.append(f"{'move':>4} {'start_s':>8} {'end_s':>8} {'dur_s':>6} {'dc-bus_J':>9} "
+                     f"{'per-axis_J':>10} {'regen_J':>9} {'peak_W':>8}")
+        for m in doc["moves"]:
+            e = m["energy_j"]
+            lines.append(f"{m['move']:>4} {m['start_s']:>8.3f} {m['end_s']:>8.3f} {m['duration_s']:>6.3f} "
+                         f"{e['dc-bus']:>9.1f} {e['per-axis']:>10.1f} {e['regen']:>9.1f} "
+                         f"{round(m['peak_power_w']):>8d}")
     cmp = doc.get("compare")
     if cmp:
         lines.append("")
@@ -243,4 +225,23 @@ def _table(doc: dict) -> str:
                      f"({_fmt(cmp['friction_share_pct'])} % of its dc-bus energy), "
                      f"{cmp['friction_measured_j']:.1f} J on the measured speeds "
                      f"({_fmt(cmp['friction_measured_share_pct'])} % of the measured)")
+    return "\n".join(lines)
+
+
+def _trace_table(doc: dict) -> str:
+    """The moves of a KUKA.Trace recording: where in the program, planned and measured time."""
+    torque = doc["torque_axes"]
+    covered = "all axes" if len(torque) == 6 else ("no torques" if not torque else
+                                                   "axes " + ",".join(map(str, torque)))
+    lines = [f"{doc['file']} (KUKA.Trace, {doc['robot_type'] or 'robot type not recorded'}): "
+             f"{doc['samples']} samples every {doc['step_s'] * 1e3:.3g} ms, {len(doc['moves'])} move(s) "
+             f"by {doc['segmented_by']}; energies from {covered}"]
+    lines.append(f"{'move':>4} {'module':<14} {'line':>5} {'type':<4} {'start_s':>8} {'plan_s':>7} "
+                 f"{'ovr_%':>5} {'expect_s':>8} {'dur_s':>6} {'dc-bus_J':>9} {'peak_W':>7}")
+    for m in doc["moves"]:
+        plan, expect = _fmt(m["planned_duration_s"], ".3f"), _fmt(m["expected_duration_s"], ".3f")
+        lines.append(f"{m['move']:>4} {(m['module'] or '-')[:14]:<14} {m['line'] or '-':>5} "
+                     f"{(m['type'] or '-')[:4]:<4} {m['start_s']:>8.3f} {plan:>7} "
+                     f"{_fmt(m['override_pct'], '.0f'):>5} {expect:>8} {m['duration_s']:>6.3f} "
+                     f"{m['energy_j']['dc-bus']:>9.1f} {round(m['peak_power_w']):>7d}")
     return "\n".join(lines)
