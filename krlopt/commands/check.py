@@ -70,15 +70,20 @@ def command(before_trace, after_trace, orig, out, robot, time_tolerance, slack_s
         raise SystemExit(EXIT_PARTIAL)
 
 
+def _tail(text: str, width: int) -> str:
+    return text if len(text) <= width else "..." + text[-(width - 3):]
+
+
 def _f(value, spec: str) -> str:
     return "-" if value is None else format(value, spec)
 
 
 def _table(report) -> str:
-    lines = [f"{'program':<16} {'line':>5} {'via point':<16} {'fc_dt_s':>8} {'fc_save_J':>9} "
+    lines = [f"{'program':<22} {'line':>5} {'via point':<16} {'fc_dt_s':>8} {'fc_save_J':>9} "
              f"{'meas_dt_s':>9} {'meas_save_J':>11} {'budget_s':>8}  verdict"]
     for m in report.moves:
-        lines.append(f"{m.file[-16:]:<16} {m.line:>5} {m.via_point[-16:]:<16} {m.forecast_change_s:>+8.3f} "
+        lines.append(f"{_tail(m.file, 22):<22} {m.line:>5} {m.via_point[-16:]:<16} "
+                     f"{m.forecast_change_s:>+8.3f} "
                      f"{m.forecast_saving_j:>9.1f} {_f(m.measured_change_s, '+9.3f'):>9} "
                      f"{_f(m.measured_saving_j, '11.1f'):>11} {_f(m.budget_s, '8.3f'):>8}  "
                      f"{m.verdict}: {m.reason}")

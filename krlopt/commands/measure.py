@@ -236,11 +236,11 @@ def _trace_table(doc: dict) -> str:
     lines = [f"{doc['file']} (KUKA.Trace, {doc['robot_type'] or 'robot type not recorded'}): "
              f"{doc['samples']} samples every {doc['step_s'] * 1e3:.3g} ms, {len(doc['moves'])} move(s) "
              f"by {doc['segmented_by']}; energies from {covered}"]
-    lines.append(f"{'move':>4} {'module':<14} {'line':>5} {'type':<4} {'start_s':>8} {'plan_s':>7} "
+    lines.append(f"{'move':>4} {'module':<18} {'line':>5} {'type':<4} {'start_s':>8} {'plan_s':>7} "
                  f"{'ovr_%':>5} {'expect_s':>8} {'dur_s':>6} {'dc-bus_J':>9} {'peak_W':>7}")
     for m in doc["moves"]:
         plan, expect = _fmt(m["planned_duration_s"], ".3f"), _fmt(m["expected_duration_s"], ".3f")
-        lines.append(f"{m['move']:>4} {(m['module'] or '-')[:14]:<14} {m['line'] or '-':>5} "
+        lines.append(f"{m['move']:>4} {(m['module'] or '-')[:18]:<18} {m['line'] or '-':>5} "
                      f"{(m['type'] or '-')[:4]:<4} {m['start_s']:>8.3f} {plan:>7} "
                      f"{_fmt(m['override_pct'], '.0f'):>5} {expect:>8} {m['duration_s']:>6.3f} "
                      f"{m['energy_j']['dc-bus']:>9.1f} {round(m['peak_power_w']):>7d}")

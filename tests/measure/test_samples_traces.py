@@ -47,3 +47,23 @@ def test_measured_saving_is_the_thesis_saving():
     plain = measure(read_trace(TRACES / "thesis_initial.csv")).moves[0].energy_j["dc-bus"]
     adjusted = measure(read_trace(TRACES / "thesis_adjusted.csv")).moves[0].energy_j["dc-bus"]
     assert 1 - adjusted / plain == pytest.approx(0.117, abs=0.005)  # domain.md section 6: 11.7 %
+
+
+KUKA = TRACES / "kuka"
+
+
+def test_kuka_trace_pair_of_the_thesis_cell():
+    """The KUKA.Trace pair (samples/traces/make_kuka_trace.py, a stand-in robot): the flagged
+    move of KlebenSeitenwand at line 78 before, the via (76) and the move (85) after."""
+    from krlopt.measure.load import load_measurement
+
+    assert "thesis_before" in (TRACES / "README.md").read_text()
+    before = load_measurement(KUKA / "thesis_before")
+    after = load_measurement(KUKA / "thesis_after_PROG.TXT")
+    assert [m.line for m in before.moves] == [78] and [m.line for m in after.moves] == [76, 85]
+    move = before.moves[0]
+    assert np.abs(move.start_deg - START).max() < 0.01 and np.abs(move.end_deg - HOME).max() < 0.01
+    # the stand-in's trapezoid (1.207 s) plus its 100 ms setpoint filter
+    assert move.planned_duration_s == pytest.approx(1.207, abs=1e-3)
+    assert move.duration_s == pytest.approx(1.307, abs=0.02)
+    assert before.recording.robot_type == "#KR210R2700_2 C4 FLR" and not before.warnings
