@@ -114,6 +114,7 @@ class Measurement:
     segmented_by: str = "power"  # or "axis motion", "motion info"
     torque_axes: list[int] = field(default_factory=lambda: [1, 2, 3, 4, 5, 6])
     recording: TraceRecording | None = None  # a KUKA.Trace recording's data
+    timed_by: str | None = None  # KUKA.Trace: which angles time the moves
 
     def to_dict(self) -> dict:
         rec = self.recording
@@ -125,6 +126,7 @@ class Measurement:
             "axis_sources": None if rec is None else list(rec.sources),
             "override_source": None if rec is None else rec.override_source,
             "segmented_by": self.segmented_by,
+            "timed_by": self.timed_by,
             "torque_axes": list(self.torque_axes),
             "samples": len(self.signals.time_s),
             "step_s": self.signals.dt,
@@ -198,13 +200,21 @@ def measure_recording(
     warnings = list(recording.warnings)
     t = signals.time_s + recording.t[0]  # back on the trace's own time (the events' TIME)
     q_deg = np.degrees(signals.q_rad)
+    timing = "actual axis angles"
+    if recording.q_cmd_deg is not None and len(recording.q_cmd_deg) == len(q_deg):
+        q_deg, timing = recording.q_cmd_deg, f"commanded axis angles ({recording.command_source})"
     fallback = 100.0 if override_pct is None else override_pct
     if recording.override_pct is not None and override_pct is not None \
             and abs(recording.override_pct - override_pct) > 1e-6:
         warnings.append(f"{recording.prefix}: the recording carries override {recording.override_pct:g} % "
                         f"({recording.override_source}); --override {override_pct:g} is not used")
-    starts = [e for e in recording.motion_info if e.signal == "START"]
-    ends = [e for e in recording.motion_info if e.signal == "END"]
+    inside = [e for e in recording.motion_info if t[0] - 1e-9 <= e.time_s <= t[-1] + 1e-9]
+    if len(inside) < len(recording.motion_info):
+        warnings.append(f"{recording.prefix}: {len(recording.motion_info) - len(inside)} of "
+                        f"{len(recording.motion_info)} motion events lie outside the recorded "
+                        f"{t[0]:.3f}-{t[-1]:.3f} s" + ("" if inside else "; moves found by axis motion"))
+    starts = [e for e in inside if e.signal == "START"]
+    ends = [e for e in inside if e.signal == "END"]
     found: list[tuple[AxisMove, MotionInfo | None]]
     if starts:
         segmented_by = "motion info"
@@ -235,7 +245,7 @@ def measure_recording(
         warnings.append(f"{recording.prefix}: no move found (no motion info and no axis faster than "
                         f"{settings.rest_speed_deg_s:g} deg/s)")
     return Measurement(recording.prefix, signals, moves_out, settings, warnings, segmented_by, axes,
-                       recording)
+                       recording, timing)
 
 
 def _closest_end(move: AxisMove, ends: list[MotionInfo]) -> MotionInfo | None:

@@ -43,6 +43,9 @@ _GEAR_TORQUE = re.compile(r"^(?:GearTorq(?:ue)?|Getriebemoment)[_ ]?(?:Act|Ist)[
                           re.IGNORECASE)
 _DRIVE_POS = re.compile(r"^(?:Ist[-_ ]?position|Act(?:ual)?[-_ ]?position|Position[-_ ]?Act(?:ual)?)"
                         r"(?:\s*\[.*\])?$", re.IGNORECASE)
+_DRIVE_CMD = re.compile(r"^(?:Soll[-_ ]?position|Cmd[-_ ]?position|Position[-_ ]?Cmd|Set[-_ ]?position)"
+                        r"(?:\s*\[.*\])?$", re.IGNORECASE)
+_AXIS_CMD = re.compile(r"^AxisPos_?Cmd(?:Ipo)?_?([1-6])(?:\s*\[.*\])?$", re.IGNORECASE)
 _OVERRIDE_CHANNEL = re.compile(r"(?:^|[_$ ])(?:OV_?PRO|Override)", re.IGNORECASE)
 _OVERRIDE_KEY = re.compile(r"^\$?(?:OV[_ ]?PRO|(?:PROGRAM |PROG )?OVERRIDE)$", re.IGNORECASE)
 
@@ -135,6 +138,8 @@ class TraceRecording:
     warnings: list[str] = field(default_factory=list)
     override_t: np.ndarray | None = None
     override_values: np.ndarray | None = None
+    q_cmd_deg: np.ndarray | None = None  # (N, 6) the commanded angles, where every axis has them
+    command_source: str | None = None
 
     @property
     def step_s(self) -> float:
@@ -517,7 +522,7 @@ def read_trace(path: str | Path, *, gear_ratio=None, robot=None) -> TraceRecordi
         else:
             drive_pos[j] = (module, channel)
     ratio = _gear_ratio(gear_ratio, robot) if drive_pos else None
-    t, q, sources = _positions(ipo, ipo_pos, drive_pos, ratio, warnings)
+    t, q, sources, offsets = _positions(ipo, ipo_pos, drive_pos, ratio, warnings)
     tau = np.full((len(t), AXES), np.nan)
     if ipo is not None:
         for j, channel in ipo_tau.items():
@@ -530,7 +535,30 @@ def read_trace(path: str | Path, *, gear_ratio=None, robot=None) -> TraceRecordi
                                [str(p) for p in files.values()], sources, modules, prog_header=header,
                                warnings=warnings)
     _attach_override(recording, ipo, header, events)
+    recording.q_cmd_deg, recording.command_source = _commands(t, ipo, drives, sources, offsets, ratio)
     return recording
+
+
+def _commands(t, ipo, drives, sources, offsets, ratio):
+    """The commanded angles (N, 6) [deg] and where they came from: each axis' drive Sollposition
+    (where its Istposition is used), else KRCIpo's AxisPos_CmdIpo<n>; None unless all six have one."""
+    ipo_cmd = _axis_channels(ipo, _AXIS_CMD) if ipo is not None else {}
+    q = np.full((len(t), AXES), np.nan)
+    used = set()
+    for j in range(1, AXES + 1):
+        module = drives.get(j)
+        channel = None if module is None or j not in offsets else next(
+            (c for n, c in module.channels.items() if _DRIVE_CMD.match(n.strip())), None)
+        if channel is not None:
+            values = channel.values * DRIVE_POSITION_UNIT_DEG * ratio[j - 1]
+            q[:, j - 1] = np.interp(t, module.time_s, values) + offsets[j]
+            used.add(f"{DRIVE_MODULE} Sollposition")
+        elif j in ipo_cmd:
+            q[:, j - 1] = np.interp(t, ipo.time_s, _angle_deg(ipo_cmd[j]))
+            used.add(f"{IPO_MODULE} AxisPos_CmdIpo")
+        else:
+            return None, None
+    return q, " and ".join(sorted(used))
 
 
 def _gear_ratio(gear_ratio, robot) -> np.ndarray:
@@ -562,6 +590,7 @@ def _positions(ipo, ipo_pos, drive_pos, ratio, warnings):
                            ipo.path if ipo else "")
     q = np.full((len(t), AXES), np.nan)
     sources = [""] * AXES
+    offsets: dict[int, float] = {}  # axis -> added to a drive's relative angle
     for j in range(1, AXES + 1):
         ipo_deg = _angle_deg(ipo_pos[j]) if j in ipo_pos else None
         if j in drive_pos:
@@ -569,6 +598,7 @@ def _positions(ipo, ipo_pos, drive_pos, ratio, warnings):
             rel = np.interp(t, module.time_s, channel.values * DRIVE_POSITION_UNIT_DEG * ratio[j - 1])
             if ipo_deg is None:
                 q[:, j - 1] = rel
+                offsets[j] = 0.0
                 sources[j - 1] = f"{module.name} (relative to the trace start: no {IPO_MODULE} angle)"
                 warnings.append(f"axis {j}: {module.name} only, angle relative to the trace start")
                 continue
@@ -577,7 +607,8 @@ def _positions(ipo, ipo_pos, drive_pos, ratio, warnings):
             if problem is None:
                 resting = np.abs(np.gradient(on_grid)) < 1e-3
                 diff = (on_grid - rel)[resting] if resting.sum() >= 3 else on_grid - rel
-                q[:, j - 1] = rel + float(np.median(diff))
+                offsets[j] = float(np.median(diff))
+                q[:, j - 1] = rel + offsets[j]
                 sources[j - 1] = module.name
                 continue
             warnings.append(f"{module.path}: axis {j} {problem}; using {IPO_MODULE}'s angle")
@@ -586,7 +617,7 @@ def _positions(ipo, ipo_pos, drive_pos, ratio, warnings):
                                ipo.path if ipo is not None else "")
         q[:, j - 1] = np.interp(t, ipo.time_s, ipo_deg)
         sources[j - 1] = IPO_MODULE
-    return t, q, sources
+    return t, q, sources, offsets
 
 
 def _drive_disagrees(rel: np.ndarray, ipo_deg: np.ndarray) -> str | None:

@@ -114,7 +114,8 @@ def write_trace(prefix: str | Path, t, q_deg, tau_nm=None, motion_info: Iterable
                 date: datetime = FIXED_DATE, channel_order: Sequence[str] | None = None,
                 extra_channels: dict[str, tuple[str, np.ndarray]] | None = None,
                 drop_keys: dict[str, Iterable[int]] | None = None, prog: bool = True,
-                prog_header: dict[str, str] | None = None) -> list[Path]:
+                prog_header: dict[str, str] | None = None, q_cmd_deg=None,
+                ipo_command: bool = False) -> list[Path]:
     """Write ``<prefix>_KRCIpo.dat/.r64``, ``<prefix>_NextGenDrive#j.dat/.r64`` and ``_PROG.TXT``.
 
     ``t`` (N,) [s from the trace start], ``q_deg`` (N, 6), ``tau_nm`` (N, 6) or None, NaN
@@ -123,7 +124,9 @@ def write_trace(prefix: str | Path, t, q_deg, tau_nm=None, motion_info: Iterable
     ``gear_ratio`` (6,) motor -> output (default: the default robot description's).
     ``channel_order`` KRCIpo channel names in the order to write them (others after);
     ``extra_channels`` ``{name: (unit, values at t)}`` added to KRCIpo; ``drop_keys``
-    ``{channel name: keys}`` left out (to write damaged headers for tests). Returns the paths.
+    ``{channel name: keys}`` left out (to write damaged headers for tests). ``q_cmd_deg`` (N, 6)
+    the commanded angles (the drives' Sollposition; default ``q_deg``), also written to KRCIpo as
+    ``AxisPos_CmdIpo1..6`` with ``ipo_command``. Returns the paths.
     """
     prefix = Path(prefix)
     t = np.asarray(t, dtype=float)
@@ -132,10 +135,15 @@ def write_trace(prefix: str | Path, t, q_deg, tau_nm=None, motion_info: Iterable
     drop_keys = drop_keys or {}
     drives = tuple(range(1, AXES + 1)) if drives is None else tuple(drives)
     written: list[Path] = []
+    q_cmd = q_deg if q_cmd_deg is None else np.asarray(q_cmd_deg, dtype=float)
     ipo_grid = _grid(t, ipo_step_s)
     q_ipo = _resample(t, q_deg, ipo_grid)
     named = [(f"AxisPos_Act{j}", "Axis position actual", "°", q_ipo[:, j - 1] / RAD_FACTOR, RAD_FACTOR)
              for j in range(1, AXES + 1)]
+    if ipo_command:
+        cmd_ipo = _resample(t, q_cmd, ipo_grid)
+        named += [(f"AxisPos_CmdIpo{j}", "Axis position command", "°", cmd_ipo[:, j - 1] / RAD_FACTOR,
+                   RAD_FACTOR) for j in range(1, AXES + 1)]
     if tau_nm is not None:
         tau_nm = np.asarray(tau_nm, dtype=float)
         for j in range(1, AXES + 1):
@@ -158,10 +166,12 @@ def write_trace(prefix: str | Path, t, q_deg, tau_nm=None, motion_info: Iterable
         ratio = np.asarray(gear_ratio, dtype=float)
         drive_grid = _grid(t, drive_step_s)
         q_drive = _resample(t, q_deg, drive_grid)
+        q_drive_cmd = _resample(t, q_cmd, drive_grid)
         for j in drives:
             motor_udeg = (q_drive[:, j - 1] - q_drive[0, j - 1]) / ratio[j - 1] / DRIVE_POSITION_UNIT_DEG
+            cmd_udeg = (q_drive_cmd[:, j - 1] - q_drive[0, j - 1]) / ratio[j - 1] / DRIVE_POSITION_UNIT_DEG
             speed = np.gradient(motor_udeg * DRIVE_POSITION_UNIT_DEG, drive_step_s)
-            channels = [("Sollposition", "Position command", "1e-6 °", motor_udeg, 1.0),
+            channels = [("Sollposition", "Position command", "1e-6 °", cmd_udeg, 1.0),
                         ("Istposition", "Position actual", "1e-6 °", motor_udeg, 1.0),
                         ("Istgeschwindigkeit", "Speed actual", "°/s", speed, 1.0)]
             written += _module(prefix.with_name(f"{prefix.name}_{DRIVE_MODULE}#{j}.dat"), robot_type, date,

@@ -147,3 +147,38 @@ def test_blended_motions_meet_where_the_next_one_starts(tmp_path):
     assert first.end_s == pytest.approx(1.2, abs=0.005) and second.start_s == pytest.approx(1.2, abs=0.005)
     assert second.end_s == pytest.approx(2.15, abs=0.02)
     assert any("no torque channel" in w for w in result.warnings)
+
+
+def _lagging(sim, lag_s=0.02, ring_deg=0.02):
+    """The actual angles: the command 20 ms late, with a decaying 8 Hz ringing after each stop."""
+    step = sim.t[1] - sim.t[0]
+    shift = int(round(lag_s / step))
+    actual = np.vstack([np.repeat(sim.q_deg[:1], shift, 0), sim.q_deg[:-shift]])
+    for end in sim.true_end_s:
+        after = np.clip(sim.t - end - lag_s, 0, None)
+        ring = ring_deg * np.exp(-after / 0.08) * np.sin(2 * np.pi * 8 * after)
+        actual = actual + np.where(sim.t > end + lag_s, ring, 0.0)[:, None]
+    return actual
+
+
+@pytest.mark.parametrize("drives", [None, ()], ids=["Sollposition", "AxisPos_CmdIpo"])
+def test_moves_are_timed_by_the_command_where_recorded(tmp_path, drives):
+    """The actual angles lag and ring after a stop; the commanded ones time the move exactly."""
+    sim = simulate(MOVES)
+    write_trace(tmp_path / "r", sim.t, _lagging(sim), sim.tau_nm, sim.events, gear_ratio=RATIO,
+                q_cmd_deg=sim.q_deg, drives=drives, ipo_command=True)
+    result = load_measurement(tmp_path / "r")
+    assert "commanded" in result.timed_by
+    assert ("Sollposition" if drives is None else "AxisPos_CmdIpo") in result.timed_by
+    check_timing(result, sim, 0.03)
+
+
+def test_events_outside_the_recording_are_said(tmp_path):
+    sim = simulate(MOVES)
+    from dataclasses import replace
+
+    shifted = [replace(e, time_s=e.time_s + 100.0) for e in sim.events]
+    prefix, _ = record(tmp_path, events=shifted)
+    result = load_measurement(prefix)
+    assert result.segmented_by == "axis motion" and len(result.moves) == len(MOVES)
+    assert any("outside the recorded" in w for w in result.warnings)
