@@ -113,17 +113,20 @@ def _module_name(text: str | None) -> str:
     return "" if not text else Path(str(text).strip().replace("\\", "/")).stem.upper()
 
 
-def _runs_by_line(measurement: Measurement, module: str, lines: list[int]) -> list[tuple[int, int]]:
-    """(first, last) move indices where the moves on ``lines`` run in that order, of ``module``."""
+def motion_lines(motion) -> set[int]:
+    """The lines a recording may name for ``motion``: its statement's, or any of its inline form's."""
+    return {motion.line, *range(motion.block.line, motion.block.end_line + 1)}
+
+
+def _runs_by_line(measurement: Measurement, module: str, lines: list[set[int]]) -> list[tuple[int, int]]:
+    """(first, last) move indices where the motions on ``lines`` (one set per motion) run in
+    that order, of ``module``."""
     moves = measurement.moves
     found = []
-    for i, m in enumerate(moves):
-        if m.line != lines[0] or _module_name(m.module) != module:
-            continue
-        j = i + len(lines) - 1
-        if j < len(moves) and all(moves[i + k].line == lines[k]
-                                  and _module_name(moves[i + k].module) == module for k in range(len(lines))):
-            found.append((i, j))
+    for i in range(len(moves) - len(lines) + 1):
+        if all(moves[i + k].line in lines[k] and _module_name(moves[i + k].module) == module
+               for k in range(len(lines))):
+            found.append((i, i + len(lines) - 1))
     return found
 
 
@@ -141,9 +144,10 @@ def _runs_by_pose(measurement: Measurement, start, end, tolerance: float) -> lis
     return found
 
 
-def measured(measurement: Measurement, module: str, lines: list[int], start, end,
+def measured(measurement: Measurement, module: str, lines: list[set[int]], start, end,
              tolerance: float = POSE_TOLERANCE_DEG) -> Measured | None:
-    """The move on ``lines`` (the via's and the move's, or the move's) of ``module`` in a recording."""
+    """The move on ``lines`` (the via's and the move's, or the move's: :func:`motion_lines`) of
+    ``module`` in a recording, else the one that starts at ``start`` and ends at ``end``."""
     runs, how = _runs_by_line(measurement, module, lines), "motion info"
     if not runs:
         runs, how = _runs_by_pose(measurement, np.asarray(start), np.asarray(end), tolerance), "pose"
@@ -213,10 +217,10 @@ def check(before: Measurement, after: Measurement, orig: Path, out: Path, *, rob
         checked = CheckedMove(rel.as_posix(), module, "X" + via.name, via.line, move_out.line, move_orig.line,
                               move_out.target, float(fb.duration_s), float(fa.duration_s),
                               float(fb.energies[ENERGY_MODEL]), float(fa.energies[ENERGY_MODEL]))
-        checked.before = measured(before, module, [move_orig.line], written_before.start, written_before.end,
-                                  pose_tolerance)
-        checked.after = measured(after, module, [via.line, move_out.line], written_after.start,
-                                 written_after.end, pose_tolerance)
+        checked.before = measured(before, module, [motion_lines(move_orig)], written_before.start,
+                                  written_before.end, pose_tolerance)
+        checked.after = measured(after, module, [motion_lines(via.motion), motion_lines(move_out)],
+                                 written_after.start, written_after.end, pose_tolerance)
         flag = move_orig.flag.options if move_orig.flag is not None else {}
         slack = float(flag.get("slack", slack_s))
         missing = [name for name, m in (("before", checked.before), ("after", checked.after)) if m is None]

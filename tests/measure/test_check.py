@@ -115,3 +115,26 @@ def test_a_move_missing_from_a_recording_is_said(out, tmp_path):
     assert result.exit_code == 1, result.output
     assert "not found in the before recording" in result.stdout
     assert tree_hash(out) == before_hash
+
+
+def test_the_thesis_cell_pair_by_fold_header_lines(tmp_path):
+    """samples/traces/kuka on the thesis cell: check says revert, matching by the motion info
+    also where the recording names the inline form's first line instead of the statement's."""
+    kuka = SAMPLES / "traces" / "kuka"
+    cell = SAMPLES / "kleben_seitenwand"
+    out = tmp_path / "out"
+    assert _run("optimize", cell, "-o", out, "--no-progress", "--jobs", "1").exit_code == 0
+    for name, lines in (("thesis_before", {"78": "72"}), ("thesis_after", {"76": "71", "85": "79"})):
+        for path in kuka.glob(name + "_*"):
+            data = path.read_bytes()
+            if path.name.endswith("PROG.TXT"):
+                for old, new in lines.items():
+                    data = data.replace(f"LINE: {old}\r\n".encode(), f"LINE: {new}\r\n".encode())
+            (tmp_path / path.name).write_bytes(data)
+    result = _run("check", tmp_path / "thesis_before", tmp_path / "thesis_after", "--orig", cell,
+                  "--out", out, "--format", "json")
+    assert result.exit_code == 3, result.output
+    (move,) = json.loads(result.stdout)["moves"]
+    assert move["before"]["matched_by"] == move["after"]["matched_by"] == "motion info"
+    assert move["orig_line"] == 78 and move["line"] == 85 and move["verdict"] == "revert"
+    assert move["measured_change_s"] > 0.2
