@@ -209,7 +209,9 @@ def _table(doc: dict) -> str:
     cmp = doc.get("compare")
     if cmp:
         lines.append("")
-        lines.append(f"compare with move {cmp['move']} (matched by {cmp['matched_by']}; measured "
+        which = f"move {cmp['move']}" + (f"+{cmp['joined_with']} (a via and its move)"
+                                          if cmp.get("joined_with") else "")
+        lines.append(f"compare with {which} (matched by {cmp['matched_by']}; measured "
                      f"{cmp['measured_duration_s']:.3f} s, simulated {cmp['simulated_duration_s']:.3f} s, "
                      f"ends differ by up to {cmp['pose_error_deg']:.2f} deg)")
         lines.append(f"{'model':>9} {'measured_J':>11} {'simulated_J':>12} {'error_%':>8}")

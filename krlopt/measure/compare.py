@@ -35,6 +35,7 @@ class Comparison:
         sim = self.simulation
         return {
             "move": self.move.number,
+            "joined_with": self.move.last_number,
             "matched_by": self.matched_by,
             "start_deg": [float(v) for v in sim.start_deg],
             "end_deg": [float(v) for v in sim.end_deg],
@@ -92,6 +93,9 @@ def pick_move(measurement: Measurement, start_deg, end_deg, number: int | None =
                                measurement.path)
         return chosen, "number"
     real = [m for m in moves if m.is_move]
+    # a via blended into its move: two motions of a recording that meet, taken together
+    real += [a.joined(b) for a, b in zip(moves, moves[1:], strict=False)
+             if a.is_move and b.is_move and b.first <= a.last + 1 and a.info is not None]
     if not real:
         raise KrlDataError("no move in the trace moved (every segment has 0 J and 0 W peak)",
                            measurement.path)
@@ -108,10 +112,14 @@ def pick_move(measurement: Measurement, start_deg, end_deg, number: int | None =
         closest = min(real, key=lambda m: pose_distance(m, start, end))
         raise KrlDataError(
             f"no recorded move starts and ends at the poses compared (within {pose_tolerance_deg:g} deg): "
-            f"the closest is move {closest.number} ({closest.start_s:.3f}-{closest.end_s:.3f} s), whose ends "
+            f"the closest is {_label(closest)} ({closest.start_s:.3f}-{closest.end_s:.3f} s), whose ends "
             f"differ by up to {pose_distance(closest, start, end):.2f} deg; give --move N to compare with a "
             "move anyway", measurement.path)
     return chosen, how
+
+
+def _label(move: MeasuredMove) -> str:
+    return f"move {move.number}" if move.last_number is None else f"moves {move.number}+{move.last_number}"
 
 
 def compare(measurement: Measurement, start_deg, end_deg, *, via_deg=None, duration: float | None = None,

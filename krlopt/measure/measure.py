@@ -37,6 +37,7 @@ class MeasuredMove:
     end_deg: np.ndarray
     info: MotionInfo | None = None  # the motion event of a KUKA.Trace recording
     override_pct: float | None = None  # the override it ran at, where known
+    last_number: int | None = None  # a blended pair (a via and its move) joined: the second's number
 
     @property
     def duration_s(self) -> float:
@@ -69,6 +70,16 @@ class MeasuredMove:
         travel = float(np.abs(self.end_deg - self.start_deg).max())
         return self.duration_s > 0 and (travel > 0.01 or self.peak_power_w > 0 or
                                         any(v != 0 for v in self.energy_j.values()))
+
+    def joined(self, other: MeasuredMove) -> MeasuredMove:
+        """This move and the next one as one (a via point blended into its move)."""
+        return MeasuredMove(
+            number=self.number, first=self.first, last=other.last, start_s=self.start_s, end_s=other.end_s,
+            energy_j={k: v + other.energy_j[k] for k, v in self.energy_j.items()},
+            energy_per_axis_j=self.energy_per_axis_j + other.energy_per_axis_j,
+            peak_power_w=max(self.peak_power_w, other.peak_power_w), start_deg=self.start_deg,
+            end_deg=other.end_deg, info=other.info, override_pct=other.override_pct,
+            last_number=other.number)
 
     def to_dict(self) -> dict:
         info = self.info

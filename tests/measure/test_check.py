@@ -138,3 +138,9 @@ def test_the_thesis_cell_pair_by_fold_header_lines(tmp_path):
     assert move["before"]["matched_by"] == move["after"]["matched_by"] == "motion info"
     assert move["orig_line"] == 78 and move["line"] == 85 and move["verdict"] == "revert"
     assert move["measured_change_s"] > 0.2
+    # measure --program on the via program: the via and its move, blended, compared as one
+    doc = json.loads(CliRunner().invoke(cli, ["measure", str(kuka / "thesis_after"), "--program",
+                                              str(out / "KlebenSeitenwand.src"), "--line", "85", "--root",
+                                              str(out), "--format", "json"]).stdout)
+    assert doc["compare"]["move"] == 1 and doc["compare"]["joined_with"] == 2
+    assert doc["compare"]["pose_error_deg"] < 0.1
