@@ -72,6 +72,7 @@ class TraceModule:
     samples: int
     channels: dict[str, Channel]
     global_header: dict[int, str]
+    warnings: list[str] = field(default_factory=list)
 
     @property
     def time_s(self) -> np.ndarray:
@@ -308,11 +309,12 @@ def read_module(dat: str | Path) -> TraceModule:
         shown = ", ".join(f"{n} {c}" for n, c in counts.items())
         raise KrlDataError(f"inconsistent sample counts (220): {shown}", dat)
     samples = next(iter(counts.values()))
-    channels = _read_channels(dat, explicit, samples)
-    return TraceModule(module_name, str(dat), start, step, samples, channels, global_header)
+    warnings: list[str] = []
+    channels = _read_channels(dat, explicit, samples, warnings)
+    return TraceModule(module_name, str(dat), start, step, samples, channels, global_header, warnings)
 
 
-def _read_channels(dat: Path, explicit: list, samples: int) -> dict[str, Channel]:
+def _read_channels(dat: Path, explicit: list, samples: int, warnings: list[str]) -> dict[str, Channel]:
     by_file: dict[str, list] = {}
     for keys, line in explicit:
         name = keys[200]
@@ -333,6 +335,9 @@ def _read_channels(dat: Path, explicit: list, samples: int) -> dict[str, Channel
         if raw.size < need:
             raise KrlDataError(f"short .r64: {raw.size * 8} bytes, the header {dat.name} needs {need * 8} "
                                f"({samples} samples x {width} channels x 8)", r64)
+        if storage == {"BLOCK"} and raw.size > need:
+            warnings.append(f"{r64}: {(raw.size - need) * 8} bytes more than the header {dat.name} "
+                            f"describes ({samples} samples x {width} channels); the rest is not read")
         members = sorted(members, key=lambda m: int(_number(m[0], 221, dat, m[1], m[0][200])))
         if storage == {"BLOCK"}:
             table = raw[:need].reshape(samples, width)
@@ -495,6 +500,7 @@ def read_trace(path: str | Path, *, gear_ratio=None, robot=None) -> TraceRecordi
             continue
         module = read_module(p)
         modules[module.name] = module
+        warnings += module.warnings
     ipo = next((m for n, m in modules.items() if n.lower() == IPO_MODULE.lower()), None)
     drives = {}
     for name, module in modules.items():

@@ -205,3 +205,11 @@ def test_german_names_a_time_channel_in_ms_and_utf8(tmp_path):
     assert rec.torque_axes == [1, 2]
     expected = np.column_stack([np.interp(rec.t, t, q[:, j]) for j in range(6)])
     np.testing.assert_allclose(rec.q_deg, expected, atol=1e-9)
+
+
+def test_a_longer_r64_is_read_as_far_as_the_header_says_with_a_warning(tmp_path):
+    prefix = damaged(tmp_path)
+    path = tmp_path / "r_KRCIpo.r64"
+    path.write_bytes(path.read_bytes() + b"\0" * 64)
+    rec = read_trace(prefix, gear_ratio=RATIO)
+    assert any("64 bytes more" in w and "r_KRCIpo.r64" in w for w in rec.warnings)
