@@ -330,7 +330,7 @@ def resolve_end(desc: RobotDescription, program: Program, motion: Motion,
     value = motion.target_value
     if isinstance(value, Pos):
         if value.kind not in ("point", "literal"):
-            raise KrlDataError(f"target {motion.target}: {value.key}", *_where(program, None, motion))
+            raise KrlDataError(f"target {motion.target}: {value.text()}", *_where(program, None, motion))
         return resolve_point(desc, program, value.ref or None, value.literal, ctx, near=near, motion=motion,
                              scope=value.scope, edits=value.edits), ctx
     return resolve_point(desc, program, motion.target, motion.target_literal, ctx, near=near,

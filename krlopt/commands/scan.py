@@ -39,7 +39,7 @@ def end_of(program: Program, motion: Motion) -> tuple[bool, str | None, str | No
         if value.kind == "literal":
             return _end_of_aggregate(value.literal, f"{motion.target} (= {value.label})")
         if value.kind != "point":
-            return False, None, f"target {motion.target}: {value.key}"
+            return False, None, f"target {motion.target}: {value.text()}"
         decl = find_point(program, value.ref, value.scope)
     else:
         decl = find_point(program, motion.target)

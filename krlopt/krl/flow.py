@@ -31,6 +31,7 @@ from pathlib import Path
 
 from ..errors import KrlError
 from ..resources import grammar_path
+from .causes import Armed, Cause, Kind
 from .cfg import Cfg, build_cfg, called_in, words
 from .model import Aggregate, Motion, Program, Routine, StartInfo
 from .values import parse_aggregate
@@ -40,6 +41,7 @@ _INDEXED = re.compile(r"([$A-Za-z_][\w$]*)\s*\[\s*(\d+(?:\s*,\s*\d+)*)\s*\]")
 _ASSIGN = re.compile(r"([A-Za-z_]\w*)\s*(\[[^\]]*\])?\s*(?:\.\s*([A-Za-z_]\w*))?\s*=(?!=)\s*(.+?)\s*$")
 _NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
 _CALLS_IN = re.compile(r"([$A-Za-z_][\w$]*)[ \t]*\(")
+_STRING = re.compile(r'"[^"\n]*"?')
 _INT_DECL = re.compile(r"(?:GLOBAL\s+)?INTERRUPT\s+DECL\s+(\d+)\s+WHEN\s+.+?\s+DO\s+([$\w]+)\s*\(", re.I)
 _INT_SWITCH = re.compile(r"INTERRUPT\s+(ON|OFF)\b(?:\s+(\d+))?", re.I)
 _BAS_ARG = re.compile(r"BAS\s*\(\s*#\s*(\w+)", re.I)
@@ -47,9 +49,10 @@ _BAS_ARG = re.compile(r"BAS\s*\(\s*#\s*(\w+)", re.I)
 CURRENT = {"$AXIS_ACT", "$POS_ACT", "$AXIS_ACT_MES", "$POS_ACT_MES"}
 # in an interrupt handler: where the robot was interrupted (a move there returns)
 RETURNING = {"$AXIS_INT", "$POS_INT", "$AXIS_RET", "$POS_RET"}
-MAX_PASSES = 200
-# the reason of a handler's RESUME (the start of its text marks an interrupt that RESUMEs)
-RESUMES = "it ends with RESUME"
+# bound of every fixpoint (a routine's states, the entries across call sites); the lattices
+# are finite, so it is a safety net: what has not settled by then is unknown (Kind.NO_FIXPOINT)
+MAX_PASSES = 200  # of one routine's states
+MAX_ENTRY_PASSES = 200  # of the entries over all call sites
 DEAD = ("no path from the start of the routine reaches this motion (dead code after a GOTO, RETURN "
         "or a LOOP without EXIT, or after a call that never returns)")
 
@@ -83,10 +86,10 @@ def non_moving_statements() -> frozenset:
 
 @dataclass(frozen=True)
 class Pos:
-    """A position the robot can be at; identity is (kind, key, scope, edits)."""
+    """A position the robot can be at; identity is (kind, key, scope, edits, cause)."""
 
     kind: str  # "point" | "literal" | "entry" | "unknown"
-    key: str  # upper-case data name ("XP1", "P[3]"), canonical literal text, or the reason
+    key: str  # upper-case data name ("XP1", "P[3]") or canonical literal text ("" when unknown)
     scope: str | None = None  # module id whose data declares the point; None: global / $config.dat
     edits: tuple = ()  # ((FIELD, value), ...) assigned onto the point before
     ref: str = field(default="", compare=False)  # the data name as written ("xP1")
@@ -94,20 +97,28 @@ class Pos:
     line: int | None = field(default=None, compare=False)  # the motion it comes from
     where: str = field(default="", compare=False)  # "after line 40", "where pick() ends (...)"
     literal: Aggregate | None = field(default=None, compare=False)
+    cause: Cause | None = None  # why it is not known (kind "unknown")
 
     def text(self) -> str:
-        return self.key if self.kind == "unknown" else f"{self.label} {self.where}".strip()
+        return self.cause.text() if self.kind == "unknown" else f"{self.label} {self.where}".strip()
 
 
 ENTRY = Pos("entry", "")
 
 
-def unknown(reason: str) -> Pos:
-    return Pos("unknown", reason)
+def unknown(kind: Kind, subject: str = "", line: int | None = None, **more) -> Pos:
+    return Pos("unknown", "", cause=Cause(kind, subject, line, **more))
+
+
+def unknown_by(cause: Cause) -> Pos:
+    return Pos("unknown", "", cause=cause)
 
 
 def _order(p: Pos):
-    return (p.line or 0, p.where, p.key)
+    if p.kind != "unknown":
+        return (p.line or 0, p.where, p.key)
+    text = f"?entry:{p.cause.subject}" if p.cause.kind is Kind.ENTRY else p.cause.text()
+    return (p.line or 0, p.where, text)
 
 
 def union(*sets) -> frozenset:
@@ -125,13 +136,7 @@ def union(*sets) -> frozenset:
 class State:
     positions: frozenset
     env: tuple = ()  # sorted ((NAME, Pos), ...): point variables assigned in the routine
-    armed: frozenset = frozenset()  # ((number, handler, "line [of R()]", why), ...): moving interrupts on
-
-
-def _in_routine(armed_item: tuple, routine: str) -> tuple:
-    """An armed interrupt seen from another routine: its INTERRUPT ON line names where it is."""
-    n, handler, where, why = armed_item
-    return (n, handler, where if " of " in where else f"{where} of {routine}()", why)
+    armed: frozenset = frozenset()  # causes.Armed: the moving interrupts switched on
 
 
 def join(states: list[State]) -> State:
@@ -146,7 +151,7 @@ def join(states: list[State]) -> State:
         if all(v == first for v in vals) and first is not None:
             env.append((k, min(vals, key=_order)))
         else:
-            env.append((k, unknown(f"{k} is assigned differently on the paths before it")))
+            env.append((k, unknown(Kind.VAR_DIFFERS, k)))
     return State(union(*(s.positions for s in states)), tuple(env),
                  frozenset().union(*(s.armed for s in states)))
 
@@ -188,21 +193,37 @@ def module_id(program: Program) -> str:
     return program.name
 
 
-class Engine:
-    """Summaries, entries and starts of the routines of some modules (one file or a tree)."""
+@dataclass
+class FlowResults:
+    """What the analysis of a whole tree found, by routine id ("<module id>::NAME"): what the
+    analysis of one of its programs takes from the others."""
 
-    def __init__(self, modules: list[Module], in_tree: bool = False, summaries=None, entries=None,
-                 global_routines: dict | None = None, assigned=None, global_handlers=None,
-                 entry_armed=None, exit_armed=None, resumable=None, handlers=None):
+    summaries: dict[str, frozenset] = field(default_factory=dict)  # the positions it ends at
+    entries: dict[str, frozenset] = field(default_factory=dict)  # the positions it is entered from
+    assigned: dict[str, frozenset] = field(default_factory=dict)  # the names it (or a callee) assigns
+    entry_armed: dict[str, frozenset] = field(default_factory=dict)  # Armed interrupts on at its entry
+    exit_armed: dict[str, frozenset] = field(default_factory=dict)  # Armed interrupts on when it returns
+    resumable: dict[str, frozenset] = field(default_factory=dict)  # (n, handler) that may RESUME in it
+    handlers: dict[str, dict[int, str]] = field(default_factory=dict)  # module id -> {n: handler}
+    global_handlers: dict[int, tuple] = field(default_factory=dict)  # GLOBAL INTERRUPT n -> (module, handler)
+    global_routines: dict[str, str] = field(default_factory=dict)  # NAME -> routine id
+
+
+class Engine:
+    """Summaries, entries and starts of the routines of some modules (one file or a tree);
+    ``known``: what the analysis of the rest of the tree found."""
+
+    def __init__(self, modules: list[Module], in_tree: bool = False, known: FlowResults | None = None):
+        known = known or FlowResults()
         self.in_tree = in_tree
         self.modules = {m.id: m for m in modules}
         self.routines: dict[str, tuple[Module, Routine]] = {}
         self.local: dict[tuple[str, str], str] = {}
-        self.global_routines: dict[str, str] = dict(global_routines or {})
+        self.global_routines: dict[str, str] = dict(known.global_routines)
         # module id -> {n: handler} of its INTERRUPT DECLs (a tree's other modules: ``handlers``)
-        self.handlers: dict[str, dict[int, str]] = {k: dict(v) for k, v in (handlers or {}).items()}
+        self.handlers: dict[str, dict[int, str]] = {k: dict(v) for k, v in known.handlers.items()}
         # GLOBAL INTERRUPT DECL n -> (declaring module, handler): it runs in the declaring module
-        self.global_handlers: dict[int, tuple[str, str]] = dict(global_handlers or {})
+        self.global_handlers: dict[int, tuple[str, str]] = dict(known.global_handlers)
         for mod in modules:
             self.handlers[mod.id] = {}
             for i, r in enumerate(mod.routines):
@@ -211,16 +232,16 @@ class Engine:
                 self.local[(mod.id, r.name.upper())] = rid
                 if (i == 0 or r.is_global) and r.name.upper() not in self.global_routines:
                     self.global_routines[r.name.upper()] = rid
-        self.known_summaries = dict(summaries or {})
-        self.known_assigned: dict[str, frozenset] = dict(assigned or {})
+        self.known_summaries = dict(known.summaries)
+        self.known_assigned: dict[str, frozenset] = dict(known.assigned)
         self.assigned_names: dict[str, frozenset] = {}
         self.own_assigned: dict[str, tuple[frozenset, frozenset]] = {}
-        self.known_entries = dict(entries or {})
+        self.known_entries = dict(known.entries)
         # moving interrupts on when a routine is entered (from its callers) / when it returns
-        self.known_entry_armed: dict[str, frozenset] = dict(entry_armed or {})
-        self.known_exit_armed: dict[str, frozenset] = dict(exit_armed or {})
+        self.known_entry_armed: dict[str, frozenset] = dict(known.entry_armed)
+        self.known_exit_armed: dict[str, frozenset] = dict(known.exit_armed)
         # (interrupt, handler) that may RESUME while a routine runs, to land after a call above it
-        self.known_resumable: dict[str, frozenset] = dict(resumable or {})
+        self.known_resumable: dict[str, frozenset] = dict(known.resumable)
         self.resumables: dict[str, frozenset] = {}
         self.declares: dict[str, set[int]] = {}  # routine id -> the interrupts it declares
         self.entry_armed: dict[str, frozenset] = {}
@@ -246,33 +267,55 @@ class Engine:
         """Where the analysis looks for a routine's source, for reasons."""
         return "the backup tree" if self.in_tree else "this file"
 
+    def results(self) -> FlowResults:
+        """Everything the analysis found for these modules (the entries computed now)."""
+        for rid in self.routines:
+            self.summary(rid)
+            self.assigned(rid)
+        entries = self.entries()
+        return FlowResults(
+            summaries=dict(self.summaries), entries=entries, assigned=dict(self.assigned_names),
+            entry_armed=dict(self.entry_armed),
+            exit_armed={rid: self.exit_armed(rid) for rid in self.routines},
+            resumable={rid: self.resumable(rid) for rid in self.routines},
+            handlers={k: dict(v) for k, v in self.handlers.items()},
+            global_handlers=dict(self.global_handlers), global_routines=dict(self.global_routines))
+
     # ---- calls --------------------------------------------------------------------------
     def callee(self, mod: Module, name: str, text: str, line: int):
-        """("pass", None) | ("rid", routine id) | ("unknown", reason) for a call."""
+        """("pass", None) | ("rid", routine id) | ("unknown", Cause) for a call."""
         calls, bas = non_moving_calls()
+        written = text.split("(")[0].strip()
         if name == "BAS":
             m = _BAS_ARG.match(text)
             if m and m.group(1).upper() in bas:
                 return "pass", None
-            return "unknown", (f"after CALL {text.split('(')[0].strip()}() at line {line}: BAS with "
-                               f"#{m.group(1) if m else '?'} is not in the list of BAS actions "
-                               "that do not move")
+            return "unknown", Cause(Kind.BAS_ACTION, m.group(1) if m else "?", line, mod.id, written)
         if name in calls:
             return "pass", None
         rid = self.local.get((mod.id, name)) or self.global_routines.get(name)
         if rid is not None:
             return "rid", rid
-        return "unknown", (f"after CALL {text.split('(')[0].strip()}() at line {line}: its source is not in "
-                           f"{self.sources} and it is not a KUKA call known not to move")
+        return "unknown", Cause(Kind.NO_SOURCE, written, line, mod.id, self.sources)
+
+    def calls_in(self, mod: Module, text: str, line: int):
+        """(NAME, the text from the name on, how, what) of every call in ``text`` (an
+        expression, a statement's called text) as :meth:`callee` sees it; string literals
+        are not code."""
+        code = _STRING.sub(lambda m: " " * len(m.group(0)), text)
+        for m in _CALLS_IN.finditer(code):
+            name = m.group(1).upper()
+            how, what = self.callee(mod, name, code[m.start():], line)
+            yield name, code[m.start():], how, what
 
     def summary(self, rid: str) -> frozenset:
         """The positions routine ``rid`` ends at (ENTRY: a path that does not move)."""
         if rid in self.summaries:
             return self.summaries[rid]
         if rid not in self.routines:
-            return self.known_summaries.get(rid, frozenset({unknown(f"routine {rid} not analysed")}))
+            return self.known_summaries.get(rid, frozenset({unknown(Kind.NOT_ANALYSED, rid)}))
         if rid in self.busy:
-            return frozenset({unknown(f"{self.routines[rid][1].name}() is recursive")})
+            return frozenset({unknown(Kind.RECURSIVE, self.routines[rid][1].name)})
         cfg, states = self.run(rid)
         out = states[1].positions if states[1] is not None else frozenset()
         self.summaries[rid] = out
@@ -306,8 +349,10 @@ class Engine:
                     changed = True
             if not changed:
                 break
-        else:  # pragma: no cover - finite lattice; a safety net
-            ins = [None if s is None else State(frozenset({unknown("no fixpoint")})) for s in ins]
+        else:  # a safety net (finite lattice): what did not settle is not known
+            why = unknown(Kind.NO_FIXPOINT, f"{routine.name}()", routine.span.line, file=mod.id,
+                          detail=str(MAX_PASSES))
+            ins = [None if s is None else State(frozenset({why})) for s in ins]
         self.busy.discard(rid)
         self.runs[key] = (cfg, ins)
         return self.runs[key]
@@ -333,14 +378,14 @@ class Engine:
         """(position after the motion or None when it stays, the env value of its target)."""
         line = m.line
         if m.kind.endswith("_REL"):
-            return unknown(f"after a relative move at line {line}"), None
+            return unknown(Kind.RELATIVE, line=line), None
         if m.target_literal is not None:
             key = literal_key(m.target_literal)
             return Pos("literal", key, ref="", label=key, line=line, where=f"after line {line}",
                        literal=m.target_literal), None
         key = _target_key(m.target or "")
         if key is None:
-            return unknown(f"after a move to the expression {m.target!r} at line {line}"), None
+            return unknown(Kind.EXPRESSION_TARGET, m.target, line), None
         if key in CURRENT:
             return None, None
         if key in RETURNING:
@@ -351,11 +396,11 @@ class Engine:
             val = env.get(key.split("[")[0] + "[]")
         if val is not None:
             if val.kind == "unknown":
-                return unknown(f"after a move to {m.target} at line {line}: {val.key}"), val
+                return unknown(Kind.TARGET_UNKNOWN, m.target, line, inner=val.cause), val
             label = f"{m.target} (= {val.label})"
             return replace(val, label=label, line=line, where=f"after line {line}"), val
         if key.startswith("$"):
-            return unknown(f"after a move to the system variable {m.target} at line {line}"), None
+            return unknown(Kind.SYSTEM_TARGET, m.target, line), None
         return replace(self.point(mod, m.target, key), line=line, where=f"after line {line}"), None
 
     def transfer(self, mod: Module, node, state: State, rid: str) -> State:
@@ -373,23 +418,18 @@ class Engine:
         if k == "assign":
             return self._assign(mod, s.text, s.line, state, rid)
         if k == "brake":
-            return replace(state, positions=frozenset({unknown(f"after BRAKE at line {s.line}: the robot "
-                                                               "stops wherever it is")}))
+            return replace(state, positions=frozenset({unknown(Kind.BRAKE, line=s.line)}))
         if k == "interrupt":
             return self._interrupt(mod, s.text, s.line, state)
         if k == "resume":  # the program goes on after the call the interrupt stopped, not here
-            at = ", ".join("where the interrupt stopped it" if p.kind == "entry" else
-                           p.key if p.kind == "unknown" else p.text()
+            at = ", ".join("where the interrupt stopped it" if p.kind == "entry" else p.text()
                            for p in sorted(state.positions, key=_order))
-            return replace(state, positions=frozenset({unknown(
-                f"{RESUMES} at line {s.line} (the robot: {at}): the program goes on after the call the "
-                "interrupt stopped")}))
+            return replace(state, positions=frozenset({unknown(Kind.RESUMES, rid, s.line, detail=at)}))
         if k == "opaque":
             if s.text.split()[0].upper() in non_moving_statements():
                 return state
-            return replace(state, positions=frozenset({unknown(
-                f"after line {s.line}: {s.text.strip()!r} is a statement the start analysis does not "
-                "know (it may move the robot)")}))
+            return replace(state, positions=frozenset({unknown(Kind.UNKNOWN_STATEMENT, s.text.strip(),
+                                                               s.line)}))
         if k == "join" and s is not None and s.line == node.line and s.kind != "repeat":
             return self._functions(mod, s.text, s.line, state, rid)  # the head of IF/SWITCH/WHILE/FOR
         return state
@@ -399,30 +439,28 @@ class Engine:
         env = state.env
         if args:  # a variable passed to a routine may come back changed (IN/OUT parameters)
             passed = words(text[text.find("("):])
-            env = tuple((k, unknown(f"{k} is passed to {name}() at line {line}") if _base(k) in passed else v)
+            env = tuple((k, unknown(Kind.PASSED, k, line, detail=name) if _base(k) in passed else v)
                         for k, v in env)
         if how == "pass":
             return replace(state, env=env)
         if how == "unknown":
-            return State(frozenset({unknown(what)}), env, state.armed)
+            return State(frozenset({unknown_by(what)}), env, state.armed)
         callee = self.routines[what][1].name if what in self.routines else text.split("(")[0].strip()
         changed = self.assigned(what)
         if changed:  # what the callee (or its callees) assigns is not what it was before the call
             table = dict(env)
             for k in changed:
-                table[k] = unknown(f"{k} is assigned in {callee}() (CALL at line {line})")
+                table[k] = unknown(Kind.ASSIGNED_IN_CALL, k, line, detail=callee)
             for k in table:  # an element the callee assigns may be any element the caller knows
                 if k not in changed and _base(k) + "[]" in changed:
-                    table[k] = unknown(f"{_base(k)}[...] is assigned in {callee}() (CALL at line {line})")
+                    table[k] = unknown(Kind.ASSIGNED_IN_CALL, f"{_base(k)}[...]", line, detail=callee)
             env = tuple(sorted(table.items()))
         after = self.substitute(self.summary(what), state.positions, callee, line)
         here = self.declares.get(caller, set())
-        landing = sorted({(a[0], a[1]) for a in state.armed if a[3].startswith(RESUMES)}
+        landing = sorted({(a.number, a.handler) for a in state.armed if a.why.kind is Kind.RESUMES}
                          | self.resumable(what))
-        after = union(after, frozenset(
-            unknown(f"after CALL {callee}() at line {line}: interrupt {n} may stop it, and its handler "
-                    f"{h}() RESUMEs here, the robot where the handler left it")
-            for n, h in landing if n in here))
+        after = union(after, frozenset(unknown(Kind.RESUME_LANDS, h, line, detail=callee, number=n)
+                                       for n, h in landing if n in here))
         return State(after, env, state.armed | self._still_on(mod, what, callee))
 
     def resumable(self, rid: str) -> frozenset:
@@ -438,11 +476,11 @@ class Engine:
         self.resumables[rid] = frozenset()
         mod, _ = self.routines[rid]
         cfg, ins = self.run(rid)
-        out = {(a[0], a[1]) for st in ins if st is not None for a in st.armed if a[3].startswith(RESUMES)}
+        out = {(a.number, a.handler) for st in ins if st is not None for a in st.armed
+               if a.why.kind is Kind.RESUMES}
         for node in cfg.nodes:
             text = called_in(node.stmt) if node.stmt is not None and node.kind != "motion" else ""
-            for c in _CALLS_IN.finditer(text):
-                how, callee = self.callee(mod, c.group(1).upper(), text[c.start():], node.line)
+            for _, _, how, callee in self.calls_in(mod, text, node.line):
                 if how == "rid" and callee != rid:
                     out |= self.resumable(callee)
         here = self.declares.get(rid, set())
@@ -454,8 +492,8 @@ class Engine:
         declared GLOBAL or in the caller's module (one declared only down in the callee ends
         with it)."""
         here = self.handlers.get(mod.id, {})
-        return frozenset(_in_routine(item, callee) for item in self.exit_armed(rid)
-                         if item[0] in self.global_handlers or item[0] in here)
+        return frozenset(item.seen_from(callee) for item in self.exit_armed(rid)
+                         if item.number in self.global_handlers or item.number in here)
 
     def assigned(self, rid: str) -> frozenset:
         """Upper-case names routine ``rid`` and the routines it calls (also in conditions,
@@ -496,8 +534,7 @@ class Engine:
                 if m.group(2):
                     out.add(m.group(1).upper())
             text = f"{called_in(st)} {st.end_text}"
-            for c in _CALLS_IN.finditer(text):
-                how, callee = self.callee(mod, c.group(1).upper(), text[c.start():], st.line)
+            for _, _, how, callee in self.calls_in(mod, text, st.line):
                 if how == "rid":
                     callees.add(callee)
         self.own_assigned[rid] = (frozenset(out), frozenset(callees))
@@ -511,7 +548,7 @@ class Engine:
             if p.kind == "entry":
                 out.append(positions)
             elif p.kind == "unknown":
-                out.append({unknown(f"after CALL {callee}() at line {line}: {p.key}")})
+                out.append({unknown(Kind.AFTER_CALL, callee, line, inner=p.cause)})
             else:
                 out.append({replace(p, where=f"where {callee}() ends (CALL at line {line})")})
         return union(*out)
@@ -519,17 +556,15 @@ class Engine:
     def _functions(self, mod, text, line, state: State, caller: str) -> State:
         """Functions of the tree called in an expression (an assignment, an IF or WHILE
         condition) that move the robot or assign variables act like a call statement."""
-        for m in _CALLS_IN.finditer(text):
-            name = m.group(1).upper()
+        for name, called, how, rid in self.calls_in(mod, text, line):
             if name in expression_keywords():
                 continue
-            how, rid = self.callee(mod, name, text[m.start():], line)
             if how == "rid" and (self.summary(rid) != frozenset({ENTRY}) or self.assigned(rid)):
-                state = self._call(mod, name, text[m.start():], line, state, caller, args=False)
+                state = self._call(mod, name, called, line, state, caller, args=False)
             elif how == "unknown":  # a function whose source is not in the tree: it may move
                 state = replace(state, positions=frozenset({unknown(
-                    f"after function {m.group(1)}() at line {line}: its source is not in {self.sources} and "
-                    "it is not a KRL or KUKA function known not to move")}))
+                    Kind.NO_SOURCE_FUNCTION, called.split("(")[0].strip(), line, file=mod.id,
+                    detail=self.sources)}))
         return state
 
     def _assign(self, mod, text, line, state: State, caller: str) -> State:
@@ -542,7 +577,7 @@ class Engine:
         if index is not None:
             inner = re.sub(r"\s+", "", index[1:-1])
             if not re.fullmatch(r"\d+(,\d+)*", inner):
-                why = unknown(f"{name}[...] is assigned at line {line} with a variable index")
+                why = unknown(Kind.VAR_INDEX, name, line)
                 env = {k: (why if _base(k) == name else v) for k, v in env.items()}  # P[1] may be it too
                 env[name + "[]"] = why
                 return replace(state, env=tuple(sorted(env.items())))
@@ -555,7 +590,7 @@ class Engine:
                 edits = tuple(e for e in base.edits if e[0] != fld.upper()) + ((fld.upper(), float(rhs)),)
                 env[name] = replace(base, edits=edits, label=f"{base.label} with {fld.upper()} {rhs}")
             else:
-                env[name] = unknown(f"{m.group(1)}.{fld} is computed at line {line} ({rhs})")
+                env[name] = unknown(Kind.FIELD_COMPUTED, f"{m.group(1)}.{fld}", line, detail=rhs)
             return replace(state, env=tuple(sorted(env.items())))
         env[name] = self._value(mod, rhs, line, name, dict(state.env))
         return replace(state, env=tuple(sorted(env.items())))
@@ -565,16 +600,16 @@ class Engine:
             try:
                 agg = parse_aggregate(rhs, "")
             except KrlError:
-                return unknown(f"{name} is assigned at line {line} from {rhs!r}")
+                return unknown(Kind.VALUE_UNREADABLE, name, line, detail=rhs)
             key = literal_key(agg)
             return Pos("literal", key, label=key, line=line, where=f"assigned at line {line}", literal=agg)
         key = _target_key(rhs)
         if key is None:
-            return unknown(f"{name} is computed at line {line} ({rhs})")
+            return unknown(Kind.COMPUTED, name, line, detail=rhs)
         if key in env:
             return env[key]
         if key.startswith("$"):
-            return unknown(f"{name} is assigned {rhs} at line {line}: known only on the controller")
+            return unknown(Kind.SYSTEM_VALUE, name, line, detail=rhs)
         return replace(self.point(mod, rhs, key), line=line, where=f"assigned at line {line}")
 
     def _interrupt(self, mod, text, line, state: State) -> State:
@@ -583,7 +618,7 @@ class Engine:
             return state
         number = int(m.group(2)) if m.group(2) else None
         if m.group(1).upper() == "OFF":
-            kept = frozenset(a for a in state.armed if number is not None and a[0] != number)
+            kept = frozenset(a for a in state.armed if number is not None and a.number != number)
             return replace(state, armed=kept)
         armed = set(state.armed)
         own = {n: (mod.id, h) for n, h in self.handlers.get(mod.id, {}).items()}
@@ -593,7 +628,7 @@ class Engine:
             declared = [(number, (mid, table[number])) for mid, table in sorted(self.handlers.items())
                         if number in table]
         if number is not None and not declared:  # declared nowhere the analysis can see
-            armed.add((number, "", str(line), f"no INTERRUPT DECL {number} is in {self.sources}"))
+            armed.add(Armed(number, "", line, Cause(Kind.NO_DECL, "", line, mod.id, self.sources, number)))
         for n, (where, handler) in declared:
             if number is not None and n != number:
                 continue
@@ -606,32 +641,36 @@ class Engine:
                 continue
             if how == "rid":
                 summ = self.summary(what)
-                resumes = sorted(p.key for p in summ if p.kind == "unknown" and p.key.startswith(RESUMES))
+                resumes = sorted((p.cause for p in summ
+                                  if p.kind == "unknown" and p.cause.kind is Kind.RESUMES),
+                                 key=Cause.text)
                 if resumes:  # it does not come back: the program goes on after a call further up
-                    armed.add((n, handler, str(line), resumes[0]))
+                    armed.add(Armed(n, handler, line, resumes[0]))
                     continue
                 if summ == frozenset({ENTRY}):
                     continue  # does not move, or returns to where it was
-                ends = ", ".join(p.text() if p.kind != "unknown" else f"a position not known ({p.key})"
+                ends = ", ".join(p.text() if p.kind != "unknown" else f"a position not known ({p.text()})"
                                  for p in sorted(summ, key=_order) if p.kind != "entry")
-                why = f"it moves the robot and ends at {ends}" if ends else "it never returns"
+                why = (Cause(Kind.HANDLER_MOVES, handler, line, mod.id, ends) if ends
+                       else Cause(Kind.HANDLER_NEVER_RETURNS, handler, line, mod.id))
             else:
-                why = f"its source is not in {self.sources}"
-            armed.add((n, handler, str(line), why))
+                why = Cause(Kind.HANDLER_NO_SOURCE, handler, line, mod.id, self.sources)
+            armed.add(Armed(n, handler, line, why))
         return replace(state, armed=frozenset(armed))
 
     # ---- entries and starts ---------------------------------------------------------------
     def entries(self) -> dict[str, frozenset]:
-        """Where each routine of these modules can be entered: the join over its call sites."""
+        """Where each routine of these modules can be entered: the join over its call sites.
+        The join is a fixpoint over the call sites, bounded by MAX_ENTRY_PASSES: should it not settle,
+        every routine whose entry still changed is entered from an unknown place (NO_FIXPOINT)."""
         result: dict[str, frozenset] = {}
         for mod in self.modules.values():
             for i, r in enumerate(mod.routines):
                 rid = f"{mod.id}::{r.name.upper()}"
-                start = frozenset({unknown(f"?entry:{r.name}")})
                 if rid in self.known_entries:
                     result[rid] = self.known_entries[rid]
                 elif not self.in_tree and (i == 0 or r.is_global):
-                    result[rid] = start  # one file: its callers are not known
+                    result[rid] = frozenset({unknown(Kind.ENTRY, r.name)})  # one file: callers not known
                 else:  # the join over the call sites (in a tree: a program it does not call starts anywhere)
                     result[rid] = frozenset()
         sites = []
@@ -641,38 +680,44 @@ class Engine:
                 if state is None:
                     continue
                 text = called_in(node.stmt) if node.stmt is not None and node.kind != "motion" else ""
-                names = [(m.group(1).upper(), text[m.start():]) for m in _CALLS_IN.finditer(text)]
-                for name, text in names:
-                    how, callee = self.callee(mod, name, text, node.line)
+                for _, called, how, callee in self.calls_in(mod, text, node.line):
                     if how == "rid" and callee in self.routines and callee not in self.known_entries:
-                        written = text.split("(")[0].strip()
+                        written = called.split("(")[0].strip()
                         sites.append((rid, callee, state.positions, written, node.line, at))
         called = {callee for _, callee, _, _, _, _ in sites}
         armed = {rid: self.known_entry_armed.get(rid, frozenset()) for rid in self.routines}
         for rid, (_, r) in self.routines.items():
             if rid not in called and not result[rid]:
-                result[rid] = frozenset({unknown(f"?entry:{r.name}")})  # no call reaches it
-        for _ in range(MAX_PASSES):
-            changed = False
+                result[rid] = frozenset({unknown(Kind.ENTRY, r.name)})  # no call reaches it
+        for _ in range(MAX_ENTRY_PASSES):
+            changed = set()
             for caller, callee, positions, name, line, at in sites:
                 here = self.substitute_entry(positions, result.get(caller, frozenset()), name, line)
                 new = union(result[callee], here)
                 if new != result[callee]:
-                    result[callee], changed = new, True
+                    result[callee] = new
+                    changed.add(callee)
                 state = self.run(caller, armed[caller])[1][at]  # with the caller's own inherited ones
                 caller_name = self.routines[caller][1].name
                 inherited = armed[callee] | frozenset(
-                    _in_routine(item, caller_name) for item in (state.armed if state is not None else ()))
+                    item.seen_from(caller_name) for item in (state.armed if state is not None else ()))
                 if inherited != armed[callee]:
-                    armed[callee], changed = inherited, True
+                    armed[callee] = inherited
+                    changed.add(callee)
             if not changed:
                 break
+        else:  # not settled: the entries still changing are not known
+            for rid in changed:
+                _, r = self.routines[rid]
+                result[rid] = frozenset({unknown(Kind.NO_FIXPOINT, f"the entries of {r.name}()", r.span.line,
+                                                 file=self.routines[rid][0].id,
+                                                 detail=str(MAX_ENTRY_PASSES))})
         self.entry_armed = armed
         for mod in self.modules.values():
             for r in mod.routines:
                 rid = f"{mod.id}::{r.name.upper()}"
                 if not result[rid]:
-                    result[rid] = frozenset({unknown(f"?entry:{r.name}")})
+                    result[rid] = frozenset({unknown(Kind.ENTRY, r.name)})
         return result
 
     @staticmethod
@@ -691,7 +736,7 @@ class Engine:
         """Set ``Motion.start`` (and ``target_value``) of every motion of these modules."""
         for rid, (mod, routine) in self.routines.items():
             cfg, ins = self.run(rid, self.entry_armed.get(rid, frozenset()))
-            entry = entries.get(rid, frozenset({unknown(f"?entry:{routine.name}")}))
+            entry = entries.get(rid, frozenset({unknown(Kind.ENTRY, routine.name)}))
             for node, state in zip(cfg.nodes, ins, strict=True):
                 if node.kind != "motion":
                     continue
@@ -704,8 +749,20 @@ class Engine:
                 motion.start = decide(motion, state, entry, routine.name)
 
 
+def _entry_text(cause: Cause, state: State, routine: str) -> str:
+    """An unknown entry, said from the motion's routine."""
+    name = cause.subject
+    if name != routine:
+        return (f"reached from the start of {name}() without a motion, and no call in the tree says "
+                f"where the robot is when {name}() starts")
+    if state.positions == frozenset({ENTRY}):
+        return f"first motion of routine {name}"
+    return f"a path from the start of routine {name} reaches it without a motion"
+
+
 def decide(motion: Motion, state: State, entry: frozenset, routine: str) -> StartInfo:
-    """The StartInfo of ``motion`` from its in-state; never guesses between disagreeing paths."""
+    """The StartInfo of ``motion`` from its in-state; never guesses between disagreeing paths.
+    ``causes`` holds every cause on the paths to it (each armed interrupt, each unknown)."""
     flagged = motion.flag.options.get("start") if motion.flag else None
     if flagged:
         return StartInfo(True, point=flagged, from_flag=True, reason=f"named by ;@krlopt start={flagged}",
@@ -717,31 +774,18 @@ def decide(motion: Motion, state: State, entry: frozenset, routine: str) -> Star
     known = [p for p in ordered if p.kind != "unknown"]
     unknowns = [p for p in ordered if p.kind == "unknown"]
     candidates = [p.label for p in known]
-    if state.armed:
-        n, handler, line, why = sorted(state.armed)[0]
-        what = f"its handler {handler}()" if handler else "its handler"
-        return StartInfo(False, candidates=candidates if len(known) > 1 else [],
-                         reason=f"interrupt {n} is on (INTERRUPT ON at line {line}) and {what} may fire "
-                                f"before this move: {why}")
+    armed = sorted(state.armed, key=Armed.order)
+    causes = tuple(dict.fromkeys([a.why for a in armed] + [p.cause for p in unknowns]))
+    if armed:
+        return StartInfo(False, candidates=candidates if len(known) > 1 else [], reason=armed[0].text(),
+                         causes=causes)
     if unknowns:
-        reasons = []
-        for p in unknowns:
-            if p.key.startswith("?entry:"):
-                name = p.key[len("?entry:"):]
-                first = state.positions == frozenset({ENTRY})
-                if name != routine:
-                    reasons.append(f"reached from the start of {name}() without a motion, and no call "
-                                   f"in the tree says where the robot is when {name}() starts")
-                elif first:
-                    reasons.append(f"first motion of routine {name}")
-                else:
-                    reasons.append(f"a path from the start of routine {name} reaches it without a motion")
-            else:
-                reasons.append(p.key)
+        reasons = [_entry_text(p.cause, state, routine) if p.cause.kind is Kind.ENTRY else p.text()
+                   for p in unknowns]
         reason = "; ".join(dict.fromkeys(reasons))
         if known:
             reason += "; other paths: " + ", ".join(p.text() for p in known)
-        return StartInfo(False, reason=reason, candidates=candidates)
+        return StartInfo(False, reason=reason, candidates=candidates, causes=causes)
     if len(known) == 1:
         p = known[0]
         return StartInfo(True, point=p.ref or None, literal=p.literal, reason=p.text(), line=p.line,
@@ -756,11 +800,7 @@ def analyse_program(program: Program, tree=None) -> None:
     mid = module_id(program)
     if tree is not None and mid in tree.modules:
         mod = Module(mid, program.name, program.routines, tree.local_points.get(mid), tree.global_point_names)
-        engine = Engine([mod], in_tree=True, summaries=tree.summaries, entries=tree.entries,
-                        global_routines=tree.global_routines, assigned=tree.assigned,
-                        global_handlers=tree.global_handlers, entry_armed=tree.entry_armed,
-                        exit_armed=tree.exit_armed, resumable=tree.resumable, handlers=tree.handlers)
-        engine.known_summaries.update(tree.summaries)
+        engine = Engine([mod], in_tree=True, known=tree.flow)
         engine.analyse(engine.entries())
         return
     engine = Engine([Module(mid, program.name, program.routines)])

@@ -123,6 +123,7 @@ class StartInfo:
     scope: str | None = None  # module (src path) whose data holds ``point``; None: this program's
     edits: tuple = ()  # ((field, value), ...) assigned onto ``point`` in code before the move
     label: str | None = None  # how the start is written for people: "XP3", "xP (= XST2)", "{A1 0,...}"
+    causes: tuple = ()  # every krl.causes.Cause on the paths to the move when not known
 
 
 @dataclass

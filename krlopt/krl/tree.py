@@ -18,7 +18,7 @@ from pathlib import Path
 
 from ..errors import KrlError
 from .discover import discover_all, find_config
-from .flow import Engine, Module, module_id
+from .flow import Engine, FlowResults, Module, module_id
 from .model import Aggregate, Declaration, Program
 
 POINT_TYPES = {"E6POS", "E6AXIS", "POS", "AXIS", "FRAME"}
@@ -33,15 +33,7 @@ class TreeIndex:
 
     roots: list[Path] = field(default_factory=list)
     modules: set[str] = field(default_factory=set)  # module ids (resolved .src paths)
-    summaries: dict[str, frozenset] = field(default_factory=dict)  # routine id -> end positions
-    entries: dict[str, frozenset] = field(default_factory=dict)  # routine id -> entry positions
-    assigned: dict[str, frozenset] = field(default_factory=dict)  # routine id -> names it assigns
-    entry_armed: dict[str, frozenset] = field(default_factory=dict)  # routine id -> interrupts on at entry
-    exit_armed: dict[str, frozenset] = field(default_factory=dict)  # routine id -> interrupts on at return
-    resumable: dict[str, frozenset] = field(default_factory=dict)  # routine id -> (n, handler) it may RESUME
-    handlers: dict[str, dict[int, str]] = field(default_factory=dict)  # module id -> {n: handler} declared
-    global_handlers: dict[int, tuple] = field(default_factory=dict)  # GLOBAL INTERRUPT n -> (module, handler)
-    global_routines: dict[str, str] = field(default_factory=dict)  # NAME -> routine id
+    flow: FlowResults = field(default_factory=FlowResults)  # the flow analysis of all its .src files
     local_points: dict[str, frozenset] = field(default_factory=dict)  # module id -> its point names
     points: dict[str, dict[str, list[Declaration]]] = field(default_factory=dict)  # module id -> NAME
     global_points: dict[str, list[Declaration]] = field(default_factory=dict)  # GLOBAL in any .dat
@@ -147,20 +139,9 @@ def build_tree(paths, config: Path | None = None, programs: list[Program] | None
     modules = [Module(module_id(p), p.name, p.routines, index.local_points.get(module_id(p)), names)
                for p in parsed if p.src is not None]
     engine = Engine(modules, in_tree=True)
-    for rid in engine.routines:
-        engine.summary(rid)
-        engine.assigned(rid)
     index.modules = {m.id for m in modules}
-    index.summaries = dict(engine.summaries)
-    index.assigned = dict(engine.assigned_names)
-    index.global_handlers = dict(engine.global_handlers)
-    index.entries = engine.entries()
-    index.entry_armed = dict(engine.entry_armed)
-    index.exit_armed = {rid: engine.exit_armed(rid) for rid in engine.routines}
-    index.resumable = {rid: engine.resumable(rid) for rid in engine.routines}
-    index.handlers = {k: dict(v) for k, v in engine.handlers.items()}
-    index.global_routines = dict(engine.global_routines)
-    engine.analyse(index.entries)  # the starts of every program parsed here, with the whole tree
+    index.flow = engine.results()
+    engine.analyse(index.flow.entries)  # the starts of every program parsed here, with the whole tree
     for program in parsed:
         program.tree = index
     return index

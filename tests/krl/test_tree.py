@@ -111,8 +111,8 @@ def test_tree_index_is_picklable_and_summarises_routines(tmp_path):
 
     root, _ = _backup(tmp_path)
     tree = pickle.loads(pickle.dumps(build_tree([root])))
-    park = next(rid for rid in tree.summaries if rid.endswith("::PARK"))
-    [end] = tree.summaries[park]
+    park = next(rid for rid in tree.flow.summaries if rid.endswith("::PARK"))
+    [end] = tree.flow.summaries[park]
     assert end.kind == "point" and end.key == "XPARK" and end.scope.endswith("park.src")
 
 
