@@ -29,13 +29,19 @@ def test_every_unknown_start_says_why_and_no_known_start_has_rivals(corpus_scan)
 
 
 def test_corpus_figures(corpus_scan):
+    """The exact figures: a change in either direction is a change of the analysis to explain
+    (59 resolving and 24 known before the flow analysis; 84 with XHOME from $config.dat and
+    TOOL_DATA found in flattened backups; 37 known with calls, interrupts and the tree)."""
+    motions = list(corpus_scan.values())
     moves = _ptp_resolving(corpus_scan)
     known = [m for m in moves if m["start_known"]]
     dead = [m for m in moves if "no path from the start" in m["reason"]]
     print(f"\nPTP moves whose target resolves: {len(moves)}, start known: {len(known)}, "
           f"dead code: {len(dead)}")
-    assert len(moves) >= 80  # 59 before: XHOME from $config.dat, TOOL_DATA found in flattened backups
-    assert len(known) >= 37  # 24 before the flow analysis
+    assert len(motions) == 262
+    assert sum(m["kind"] in ("PTP", "SPTP") for m in motions) == 148
+    assert sum(m["start_known"] for m in motions) == 42
+    assert (len(moves), len(known), len(dead)) == (84, 37, 1)
 
 
 @pytest.mark.parametrize("where, start, line", [
