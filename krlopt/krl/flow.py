@@ -42,6 +42,7 @@ _ASSIGN = re.compile(r"([A-Za-z_]\w*)\s*(\[[^\]]*\])?\s*(?:\.\s*([A-Za-z_]\w*))?
 _NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
 _CALLS_IN = re.compile(r"([$A-Za-z_][\w$]*)[ \t]*\(")
 _STRING = re.compile(r'"[^"\n]*"?')
+_DEFINES = re.compile(r"^\s*(?:GLOBAL\s+)?DEF(?:FCT\s+\w+)?\s+([$A-Za-z_][\w$]*)\s*\(", re.I | re.M)
 _INT_DECL = re.compile(r"(?:GLOBAL\s+)?INTERRUPT\s+DECL\s+(\d+)\s+WHEN\s+.+?\s+DO\s+([$\w]+)\s*\(", re.I)
 _INT_SWITCH = re.compile(r"INTERRUPT\s+(ON|OFF)\b(?:\s+(\d+))?", re.I)
 _BAS_ARG = re.compile(r"BAS\s*\(\s*#\s*(\w+)", re.I)
@@ -193,6 +194,28 @@ def module_id(program: Program) -> str:
     return program.name
 
 
+@dataclass(frozen=True)
+class Unparsed:
+    """A .src of the tree that does not parse: the names it may call and define, read from its
+    text (comments and strings left out), since its statements are not known."""
+
+    file: str
+    message: str  # why it does not parse, with the line
+    calls: frozenset  # upper-case names followed by "(" (the routines it may call)
+    defines: frozenset  # upper-case names of its DEF / DEFFCT
+
+    @classmethod
+    def read(cls, path, message: str) -> Unparsed:
+        try:
+            text = Path(path).read_bytes().decode("latin-1")  # only the ASCII names matter
+        except OSError:
+            text = ""
+        code = "\n".join(_STRING.sub(" ", line).split(";", 1)[0] for line in text.splitlines())
+        calls = frozenset(m.group(1).upper() for m in _CALLS_IN.finditer(code))
+        defines = frozenset(m.group(1).upper() for m in _DEFINES.finditer(code))
+        return cls(str(path), message, calls - defines, defines)
+
+
 @dataclass
 class FlowResults:
     """What the analysis of a whole tree found, by routine id ("<module id>::NAME"): what the
@@ -207,15 +230,18 @@ class FlowResults:
     handlers: dict[str, dict[int, str]] = field(default_factory=dict)  # module id -> {n: handler}
     global_handlers: dict[int, tuple] = field(default_factory=dict)  # GLOBAL INTERRUPT n -> (module, handler)
     global_routines: dict[str, str] = field(default_factory=dict)  # NAME -> routine id
+    unparsed: tuple = ()  # Unparsed: the files of the tree that do not parse
 
 
 class Engine:
     """Summaries, entries and starts of the routines of some modules (one file or a tree);
     ``known``: what the analysis of the rest of the tree found."""
 
-    def __init__(self, modules: list[Module], in_tree: bool = False, known: FlowResults | None = None):
+    def __init__(self, modules: list[Module], in_tree: bool = False, known: FlowResults | None = None,
+                 unparsed: tuple = ()):
         known = known or FlowResults()
         self.in_tree = in_tree
+        self.unparsed: tuple[Unparsed, ...] = tuple(unparsed) or known.unparsed
         self.modules = {m.id: m for m in modules}
         self.routines: dict[str, tuple[Module, Routine]] = {}
         self.local: dict[tuple[str, str], str] = {}
@@ -279,7 +305,8 @@ class Engine:
             exit_armed={rid: self.exit_armed(rid) for rid in self.routines},
             resumable={rid: self.resumable(rid) for rid in self.routines},
             handlers={k: dict(v) for k, v in self.handlers.items()},
-            global_handlers=dict(self.global_handlers), global_routines=dict(self.global_routines))
+            global_handlers=dict(self.global_handlers), global_routines=dict(self.global_routines),
+            unparsed=self.unparsed)
 
     # ---- calls --------------------------------------------------------------------------
     def callee(self, mod: Module, name: str, text: str, line: int):
@@ -296,7 +323,11 @@ class Engine:
         rid = self.local.get((mod.id, name)) or self.global_routines.get(name)
         if rid is not None:
             return "rid", rid
-        return "unknown", Cause(Kind.NO_SOURCE, written, line, mod.id, self.sources)
+        where = self.sources
+        failed = [u.file for u in self.unparsed if name in u.defines]
+        if failed:
+            where += f" ({failed[0]} defines it but does not parse)"
+        return "unknown", Cause(Kind.NO_SOURCE, written, line, mod.id, where)
 
     def calls_in(self, mod: Module, text: str, line: int):
         """(NAME, the text from the name on, how, what) of every call in ``text`` (an
@@ -685,6 +716,15 @@ class Engine:
                         written = called.split("(")[0].strip()
                         sites.append((rid, callee, state.positions, written, node.line, at))
         called = {callee for _, callee, _, _, _, _ in sites}
+        for failed in self.unparsed:  # its calls are not known: each routine it names may be called
+            for rid, (_, r) in self.routines.items():
+                name = r.name.upper()
+                if name not in failed.calls or rid in self.known_entries:
+                    continue
+                if self.global_routines.get(name) == rid:  # what a call from another file finds
+                    result[rid] = union(result[rid], {unknown(Kind.PARSE_FAILED, r.name, file=failed.file,
+                                                              detail=failed.message)})
+                    called.add(rid)
         armed = {rid: self.known_entry_armed.get(rid, frozenset()) for rid in self.routines}
         for rid, (_, r) in self.routines.items():
             if rid not in called and not result[rid]:

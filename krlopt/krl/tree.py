@@ -18,7 +18,7 @@ from pathlib import Path
 
 from ..errors import KrlError
 from .discover import discover_all, find_config
-from .flow import Engine, FlowResults, Module, module_id
+from .flow import Engine, FlowResults, Module, Unparsed, module_id
 from .model import Aggregate, Declaration, Program
 
 POINT_TYPES = {"E6POS", "E6AXIS", "POS", "AXIS", "FRAME"}
@@ -97,8 +97,9 @@ def _table(decls, keep) -> dict[str, list[Declaration]]:
 def build_tree(paths, config: Path | None = None, programs: list[Program] | None = None) -> TreeIndex:
     """The index of the trees below ``paths``; ``programs`` already parsed are used as they are
     (scan parses every file anyway) and get their starts analysed with the whole tree (and
-    ``tree`` set), the others are parsed here. Files that do not parse are left out (the
-    command reports them where it parses them)."""
+    ``tree`` set), the others are parsed here. A .src that does not parse is left out of the
+    analysis (the command reports it where it parses it), but the routines it names may be
+    called from it: they are entered from a place not known (flow.Unparsed)."""
     from .parse import parse_dat, parse_src
 
     found = discover_all(paths)
@@ -106,6 +107,7 @@ def build_tree(paths, config: Path | None = None, programs: list[Program] | None
                       config_override=Path(config) if config else None)
     by_src = {str(Path(p.src.path).resolve()): p for p in programs or [] if p.src is not None}
     parsed: list[Program] = []
+    unparsed: list[Unparsed] = []
     for files in found.programs:
         program = by_src.get(str(files.src.resolve())) if files.src is not None else None
         if program is None:
@@ -113,7 +115,9 @@ def build_tree(paths, config: Path | None = None, programs: list[Program] | None
                 program = parse_src(files.src) if files.src is not None else Program(files.name, None, None)
                 if files.dat is not None:
                     program.dat = parse_dat(files.dat)
-            except KrlError:
+            except KrlError as exc:
+                if files.src is not None:
+                    unparsed.append(Unparsed.read(files.src, _short(exc)))
                 continue
         parsed.append(program)
     globals_: list[Declaration] = []
@@ -138,13 +142,20 @@ def build_tree(paths, config: Path | None = None, programs: list[Program] | None
     names = index.global_point_names
     modules = [Module(module_id(p), p.name, p.routines, index.local_points.get(module_id(p)), names)
                for p in parsed if p.src is not None]
-    engine = Engine(modules, in_tree=True)
+    engine = Engine(modules, in_tree=True, unparsed=tuple(unparsed))
     index.modules = {m.id for m in modules}
     index.flow = engine.results()
     engine.analyse(index.flow.entries)  # the starts of every program parsed here, with the whole tree
     for program in parsed:
         program.tree = index
     return index
+
+
+def _short(exc: KrlError) -> str:
+    """Why a file does not parse, for a reason: its line and the message's first line."""
+    message = getattr(exc, "message", str(exc)).splitlines()[0] if str(exc) else type(exc).__name__
+    line = getattr(getattr(exc, "location", None), "line", None)
+    return f"line {line}: {message}" if line else message
 
 
 def trees_by_src(paths, config: Path | None = None, programs: list[Program] | None = None) -> dict:

@@ -262,3 +262,31 @@ def test_an_interrupt_declared_nowhere_is_not_taken_as_harmless(tmp_path):
     (tmp_path / "go.src").write_text("DEF go( )\nPTP XP1\nINTERRUPT ON 9\nPTP XP2\nEND\n")
     xp2 = _starts(tmp_path, "go.src")["XP2"]
     assert not xp2.known and "no INTERRUPT DECL 9" in xp2.reason
+
+
+def test_a_routine_called_from_a_file_that_does_not_parse_is_entered_from_an_unknown_place(tmp_path):
+    # work() is called after XHOME in cellA and after XP5 in cellB; cellB does not parse
+    (tmp_path / "cella.src").write_text("DEF cellA( )\nPTP XHOME\nwork( )\nEND\n")
+    (tmp_path / "cellb.src").write_text("DEF cellB( )\nPTP XP5\nwork( )\nIF THEN ENDWHILE\nEND\n")
+    (tmp_path / "work.src").write_text("DEF work( )\nPTP XP1\nEND\n")
+    (tmp_path / "other.src").write_text("DEF other( )\nPTP XHOME\nside( )\nEND\n")
+    (tmp_path / "side.src").write_text("DEF side( )\nPTP XP2\nEND\n")
+    tree = build_tree([tmp_path])
+    work = parse_program(tmp_path / "work.src")
+    analyse_program(work, tree)
+    info = work.motions[0].start
+    assert not info.known, info  # was: known, XHOME (cellB's call never reached the join)
+    assert "cellb.src, which does not parse (line 5: " in info.reason  # the parser stops at line 5
+    side = parse_program(tmp_path / "side.src")  # cellB does not name side(): it is not affected
+    analyse_program(side, tree)
+    assert side.motions[0].start.known and side.motions[0].start.point == "XHOME"
+
+
+def test_a_call_of_a_routine_whose_file_does_not_parse_says_so(tmp_path):
+    (tmp_path / "main.src").write_text("DEF main( )\nPTP XHOME\ngrip( )\nPTP XP1\nEND\n")
+    (tmp_path / "grip.src").write_text("DEF grip( )\nIF THEN ENDWHILE\nEND\n")
+    tree = build_tree([tmp_path])
+    main = parse_program(tmp_path / "main.src")
+    analyse_program(main, tree)
+    info = main.motions[1].start
+    assert not info.known and "grip.src defines it but does not parse" in info.reason
