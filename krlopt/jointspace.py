@@ -130,8 +130,35 @@ def assigned_vel_percent(program: Program, motion: Motion) -> float | None:
 
 
 def vel_percent(program: Program, motion: Motion) -> float:
-    """The move's VEL [%]: its inline form / BAS value, else ``$VEL_AXIS`` assignments, else 100."""
-    return motion.vel_percent or assigned_vel_percent(program, motion) or 100.0
+    """The move's VEL [%]: its inline form / BAS value, else the speed the flow analysis follows
+    to it (set in the routine, in a routine called before it or in its callers), else
+    ``$VEL_AXIS`` assignments before it in its routine, else 100. Where the flow cannot tell
+    (:func:`speed_unknown`) the move is not optimised; this then gives the written default."""
+    if motion.vel_percent:
+        return motion.vel_percent
+    if motion.speed is not None and motion.speed.known and motion.speed.vel_percent is not None:
+        return motion.speed.vel_percent
+    return assigned_vel_percent(program, motion) or 100.0
+
+
+def speed_source(program: Program, motion: Motion) -> str:
+    """Where the VEL :func:`vel_percent` gives comes from, for a move's note."""
+    vel = vel_percent(program, motion)
+    if motion.vel_percent:
+        return f"VEL {vel:g} % of its inline form"
+    if motion.speed is not None and motion.speed.known and motion.speed.vel_percent is not None:
+        return motion.speed.reason
+    if assigned_vel_percent(program, motion) is not None:
+        return f"VEL {vel:g} % from $VEL_AXIS before it"
+    return "VEL 100 %: nothing in the program sets it"
+
+
+def speed_unknown(motion: Motion) -> str | None:
+    """Why the PTP speed in force at ``motion`` is not known (None: it is, or the move's own
+    inline form sets it)."""
+    if motion.vel_percent or motion.speed is None or motion.speed.known:
+        return None
+    return motion.speed.reason
 
 
 _APO_CDIS = re.compile(r"^\s*\$APO\.CDIS\s*=\s*([-+]?\d+(?:\.\d*)?)\s*$", re.IGNORECASE | re.MULTILINE)

@@ -24,7 +24,15 @@ from .backup.identify import description_for, robot_label
 from .emit import existing_via, plan_via_points, via_values
 from .emit.version import before_flange_fix, stale_note, via_version
 from .errors import KrlError, error_record
-from .jointspace import acc_percent, approximation, resolve_move, vel_percent, via_approximation
+from .jointspace import (
+    acc_percent,
+    approximation,
+    resolve_move,
+    speed_source,
+    speed_unknown,
+    vel_percent,
+    via_approximation,
+)
 from .krl.config import load_config
 from .krl.flow import analyse_program
 from .krl.parse import parse_program
@@ -117,6 +125,8 @@ def _why_not_optimisable(motion) -> str | None:
         return f"{motion.kind} move: only PTP moves get a via point"
     if not motion.start.known:
         return f"start not known ({motion.start.reason}): name it with ;@krlopt start=POINT"
+    if (why := speed_unknown(motion)) is not None:
+        return why
     return None
 
 
@@ -129,6 +139,10 @@ def _optimise_move(program, job, motion, config, settings: Settings, record: Mov
     desc, backup_notes = description_for(job.tree_robot, settings.robot, settings.soft_limit_margin_deg)
     record.robot = robot_label(desc, backup_notes, job.tree_robot)
     record.notes = record.notes + list(backup_notes)
+    if job.tree_robot is None or job.tree_robot.machine is None:  # a loose folder: say what was assumed
+        record.notes.append(f"no machine data in the input: robot {desc.name} "
+                            f"({'--robot' if settings.robot else 'the default; --robot to choose'}) with its "
+                            f"own limits and speeds, {speed_source(program, motion)}")
     move = resolve_move(desc, program, motion, config, first=existing)
     stale = (existing is not None and "ik" in (move.start.source, move.end.source)
              and before_flange_fix(via_version(program, existing)))

@@ -4,17 +4,20 @@ from __future__ import annotations
 
 import csv
 import io
+from pathlib import Path
 
 import click
 
 from ..errors import KrlError, error_record, where
-from ..jointspace import resolve_end, resolve_start
+from ..jointspace import resolve_end, resolve_start, speed_unknown, vel_percent
+from ..krl.blockers import MoveState, describe, rank
 from ..krl.config import load_config
 from ..krl.discover import discover_all, find_config
 from ..krl.flow import Pos, analyse_program
+from ..krl.hints import Hints, HintsError, find_hints, load_hints, parse_hints
 from ..krl.model import Aggregate, Motion, Program
 from ..krl.parse import parse_dat, parse_src
-from ..krl.tree import find_point, trees_by_src
+from ..krl.tree import build_tree, find_point, trees_by_src
 from ..robot.description import load_robot
 from ..selection import selected_motions
 from ._common import json_dumps
@@ -76,12 +79,14 @@ def _joint_space(desc, program, motion, config, start_known, end_known, reasons)
 
 
 def scan_paths(paths, all_ptp: bool = False, robot: str | None = None, config_path=None,
-               warnings: list[str] | None = None) -> dict:
+               warnings: list[str] | None = None, hints_path=None, blockers: bool = False) -> dict:
     """The scan document ``{"programs": [...], "errors": [...]}`` for files/folders ``paths``.
 
     Start and end count as known when they can be put into joint space: axis points as they
     are, Cartesian points through inverse kinematics with their Status/Turn and the tool and
-    base from ``$config.dat`` (``config_path``, else found in the backup tree).
+    base from ``$config.dat`` (``config_path``, else found in the backup tree). ``hints_path``:
+    the project file (default: each root's krlopt.toml). ``blockers``: add ``blockers`` and
+    ``resolvable`` (:mod:`krlopt.krl.blockers`, re-running the analysis per hint).
     """
     from ..backup.identify import TreeRobots, description_for, robot_label
 
@@ -92,6 +97,7 @@ def scan_paths(paths, all_ptp: bool = False, robot: str | None = None, config_pa
         warnings.extend(f"{link}: symbolic link, not followed" for link in found.symlinks)
     configs: dict = {}
     programs, errors = [], []
+    checks = []  # (program, motion, end known, end reason, desc, config) of each PTP move, for blockers
     for missing in found.missing:
         errors.append({"file": str(missing), "line": None, "column": None,
                        "message": "no such file or folder"})
@@ -118,7 +124,8 @@ def scan_paths(paths, all_ptp: bool = False, robot: str | None = None, config_pa
                 program.dat = dat
         if program is not None:
             parsed.append((files, program))
-    indexes = trees_by_src(paths, config_path, [p for _, p in parsed])
+    hints = load_hints(hints_path) if hints_path else None
+    indexes = trees_by_src(paths, config_path, [p for _, p in parsed], hints)
     for files, program in parsed:
         index = indexes.get(files.src.resolve()) if files.src is not None else None
         if index is not None and program.tree is not index:  # build_tree analysed those it was given
@@ -135,16 +142,88 @@ def scan_paths(paths, all_ptp: bool = False, robot: str | None = None, config_pa
             reasons = [r for r in (None if m.start.known else m.start.reason, end_reason) if r]
             start_known, end_known = _joint_space(desc, program, m, config, m.start.known, end_known,
                                                   reasons)
+            if m.is_ptp:
+                end_why = next((r for r in reasons if r.startswith("end: ")), f"end: {end_reason}")
+                checks.append((files, program, m, end_known, end_why, desc, config))
+            speed_why = speed_unknown(m) if m.is_ptp else None
+            if speed_why:
+                reasons.append(speed_why)
             motions.append({"line": m.line, "kind": m.kind, "target": m.target if m.target else _literal(m),
                             "flagged": flagged, "start_known": start_known, "end_known": end_known,
                             "end": end if end_known else None, "reason": "; ".join(reasons),
-                            **start_fields(m)})
+                            **start_fields(m), "speed_known": speed_why is None,
+                            "vel_percent": None if speed_why or not m.is_ptp else vel_percent(program, m)})
         programs.append({"name": program.name, "src": str(files.src) if files.src else None,
                          "dat": str(files.dat) if files.dat else None, "motions": motions,
                          "data_only": files.src is None,
                          "robot": tree.label if tree.skip_reason else robot_label(desc, notes, tree),
                          "robot_skip_reason": tree.skip_reason})
-    return {"programs": programs, "errors": errors}
+    doc = {"programs": programs, "errors": errors}
+    if blockers:
+        doc.update(_blockers(paths, config_path, [p for _, p in parsed], checks, hints_path, indexes))
+    return doc
+
+
+def _single_end(tree, name: str) -> str | None:
+    """The one named point every routine called ``name`` of the tree ends at (None: several,
+    a literal, or not known)."""
+    if tree is None:
+        return None
+    ends = set()
+    for rid, summary in tree.flow.summaries.items():
+        if rid.rsplit("::", 1)[-1] == name.upper():
+            ends |= {(p.kind, p.ref or p.key) for p in summary}
+    [(kind, point)] = ends if len(ends) == 1 else [(None, None)]
+    declared = set(tree.global_point_names) | {n for names in tree.local_points.values() for n in names}
+    return point if kind == "point" and point.split("[")[0].upper() in declared else None
+
+
+def _blockers(paths, config_path, programs, checks, hints_path, indexes) -> dict:
+    """``blockers`` (ranked, :func:`krlopt.krl.blockers.rank`) and ``resolvable`` (PTP moves
+    with start, end and speed known) of each input root."""
+    cache: dict = {}
+
+    def state(files, program, m, end_known, end_reason, desc, config) -> MoveState:
+        tree = program.tree
+        home = next((h for h in ("XHOME", "HOME") if tree is not None and h in tree.config_names), None)
+        def ends(name, tree=tree):
+            return _single_end(tree, name)
+
+        causes = [describe(c, home, ends) for c in (m.start.causes if not m.start.known else ())]
+        if not m.start.known and not m.start.causes:
+            causes.append((("start", m.start.reason.split(":")[0]), m.start.reason, None))
+        if m.start.known:
+            key = (id(m), m.start.point, m.start.label, m.start.scope, m.start.edits)
+            if key not in cache:
+                try:
+                    resolve_start(desc, program, m, config)
+                    cache[key] = None
+                except KrlError as exc:
+                    cache[key] = f"start: {getattr(exc, 'message', str(exc))}"
+            if cache[key]:
+                causes.append((("start in joint space", cache[key]), cache[key], None))
+        if speed_unknown(m) is not None:
+            causes += [describe(c, home, ends) for c in m.speed.causes] or [(("speed", m.speed.reason),
+                                                                        m.speed.reason, None)]
+        if not end_known:
+            causes.append((("end", end_reason), end_reason, None))
+        return MoveState(not causes, causes)
+
+    out, resolvable = [], 0
+    for root in paths:
+        mine = [c for c in checks if c[0].src is not None and indexes.get(c[0].src.resolve()) is not None
+                and Path(root).resolve() in (c[0].src.resolve(), *c[0].src.resolve().parents)]
+        path = hints_path or find_hints(root)
+        base = Path(path).read_text(encoding="utf-8") if path else ""
+
+        def run(text, root=root, mine=mine, name=str(path or Path(root) / "krlopt.toml")):
+            build_tree([root], config_path, programs, parse_hints(text, name) if text.strip() else Hints())
+            return [state(*c) for c in mine]
+
+        ranked, before = rank(run, base)
+        resolvable += before
+        out += [{**b.to_dict(), "root": str(root)} if len(paths) > 1 else b.to_dict() for b in ranked]
+    return {"blockers": out, "resolvable": resolvable}
 
 
 def start_fields(m: Motion) -> dict:
@@ -203,8 +282,29 @@ def _table(doc: dict) -> str:
                          "yes" if m["flagged"] else "", "yes" if m["start_known"] else "no", end,
                          m["reason"]))
     widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]) - 1)]
-    return "\n".join("  ".join(c.ljust(w) for c, w in zip(r[:-1], widths, strict=True)) + "  " + r[-1]
+    text = "\n".join("  ".join(c.ljust(w) for c, w in zip(r[:-1], widths, strict=True)) + "  " + r[-1]
                      for r in rows).rstrip() + "\n"
+    return text + blocker_table(doc)
+
+
+def blocker_table(doc: dict) -> str:
+    """"What blocks the most moves": each cause, the moves it blocks, what its hint unlocks."""
+    if "blockers" not in doc:
+        return ""
+    total = sum(1 for p in doc["programs"] for m in p["motions"] if m["kind"] in ("PTP", "SPTP"))
+    lines = ["", f"What blocks the most moves ({doc['resolvable']} of {total} PTP moves have start, end "
+             "and speed known):"]
+    if not doc["blockers"]:
+        lines.append("  nothing")
+    for i, b in enumerate(doc["blockers"], start=1):
+        after = f", with this and the hints above: {b['unlocks_after']} resolvable" if b["unlocks_after"] \
+            is not None else ""
+        lines.append(f"{i:3d}. {b['moves']} move(s){after}: {b['cause']}")
+        if b["hint"]:
+            lines += ["       " + h for h in b["hint"].rstrip("\n").splitlines()]
+        else:
+            lines.append("       (no project-file entry lifts it)")
+    return "\n".join(lines) + "\n"
 
 
 def _csv(doc: dict) -> str:
@@ -226,7 +326,11 @@ def _csv(doc: dict) -> str:
 @click.option("--robot", default=None, metavar="NAME|FILE", help="Robot for inverse kinematics.")
 @click.option("--config", "config_path", default=None, type=click.Path(exists=True, dir_okay=False),
               help="$config.dat with TOOL_DATA/BASE_DATA [default: found in the backup tree].")
-def command(paths, all_ptp, fmt, robot, config_path) -> None:
+@click.option("--hints", "hints_path", default=None, type=click.Path(exists=True, dir_okay=False),
+              help="Project file with facts the code cannot show [default: krlopt.toml at the input root].")
+@click.option("--blockers/--no-blockers", default=True, show_default=True,
+              help="Rank what blocks the most moves, with the project-file entry that lifts each.")
+def command(paths, all_ptp, fmt, robot, config_path, hints_path, blockers) -> None:
     """List the programs under PATH... (files or folders), their motions, which are flagged
     (';@krlopt' above a motion, or all PTP with --all-ptp) and whether each move's start and
     end are known in joint space, with the reason when not. Exit 1 when some files failed.
@@ -236,8 +340,12 @@ def command(paths, all_ptp, fmt, robot, config_path) -> None:
     warnings: list[str] = []
     staged = stage_inputs(paths)  # archives are read in place (unpacked into a private temp folder)
     try:
-        doc = staged.display_all(scan_paths(staged.paths, all_ptp, robot=robot, config_path=config_path,
-                                            warnings=warnings))
+        try:
+            doc = staged.display_all(scan_paths(staged.paths, all_ptp, robot=robot, config_path=config_path,
+                                                warnings=warnings, hints_path=hints_path, blockers=blockers))
+        except HintsError as exc:
+            click.echo(f"Error: {exc}", err=True)
+            raise click.exceptions.Exit(2) from None
         warnings = staged.display_all(warnings)
     finally:
         staged.cleanup()

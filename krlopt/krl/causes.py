@@ -42,6 +42,7 @@ class Kind(Enum):
     NO_DECL = "no interrupt declaration"
     FACT = "fact"  # a fact of the project file (``detail``: its text, ``file``/``line``: the entry)
     PARSE_FAILED = "parse failed"  # a routine may be called from a file that does not parse
+    SPEED_COMPUTED = "speed computed"  # BAS(#PTP_PARAMS, expr) / $VEL_AXIS[i] = expr
 
 
 @dataclass(frozen=True)
@@ -116,6 +117,8 @@ _RENDER = {
     Kind.HANDLER_NO_SOURCE: lambda c: f"its source is not in {c.detail}",
     Kind.NO_DECL: lambda c: f"no INTERRUPT DECL {c.number} is in {c.detail}",
     Kind.FACT: lambda c: f"{c.file}:{c.line}: {c.detail}",
+    Kind.SPEED_COMPUTED: lambda c: f"the speed is set at line {c.line} by {c.subject}, computed on the "
+                                   "controller",
     Kind.PARSE_FAILED: lambda c: f"{c.subject}() may be called from {c.file}, which does not parse "
                                  f"({c.detail}): where it is entered from there is not known",
 }

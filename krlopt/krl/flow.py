@@ -33,7 +33,8 @@ from ..errors import KrlError
 from ..resources import grammar_path
 from .causes import Armed, Cause, Kind
 from .cfg import Cfg, build_cfg, called_in, words
-from .model import Aggregate, Motion, Program, Routine, StartInfo
+from .hints import apply_move_facts
+from .model import Aggregate, Motion, Program, Routine, SpeedInfo, StartInfo
 from .values import parse_aggregate
 
 _SIMPLE = re.compile(r"[$A-Za-z_][\w$]*")
@@ -46,6 +47,8 @@ _DEFINES = re.compile(r"^\s*(?:GLOBAL\s+)?DEF(?:FCT\s+\w+)?\s+([$A-Za-z_][\w$]*)
 _INT_DECL = re.compile(r"(?:GLOBAL\s+)?INTERRUPT\s+DECL\s+(\d+)\s+WHEN\s+.+?\s+DO\s+([$\w]+)\s*\(", re.I)
 _INT_SWITCH = re.compile(r"INTERRUPT\s+(ON|OFF)\b(?:\s+(\d+))?", re.I)
 _BAS_ARG = re.compile(r"BAS\s*\(\s*#\s*(\w+)", re.I)
+_BAS_VALUE = re.compile(r"BAS\s*\(\s*#\s*\w+\s*,\s*(.*?)\s*\)\s*$", re.I)
+_VEL_AXIS = re.compile(r"\$VEL_AXIS\s*\[\s*([1-6])\s*\]\s*=\s*(.+?)\s*$", re.I)
 # targets that are the robot's current position: the move goes nowhere
 CURRENT = {"$AXIS_ACT", "$POS_ACT", "$AXIS_ACT_MES", "$POS_ACT_MES"}
 # in an interrupt handler: where the robot was interrupted (a move there returns)
@@ -105,6 +108,49 @@ class Pos:
 
 
 ENTRY = Pos("entry", "")
+# the speed nothing on the path sets: the written default (BAS(#INITMOV), a program's start)
+DEFAULT_SPEED = Pos("literal", "DEFAULT", label="the default speed")
+
+
+def speed(axes: tuple, line: int, where: str) -> Pos:
+    """The PTP speed with ``axes`` ((axis, VEL %), ... all six): its VEL is their smallest."""
+    vel = min([100.0, *(v for _, v in axes if v > 0)])
+    return Pos("literal", f"VEL {vel:g}", edits=axes, label=f"VEL {vel:g} %", line=line, where=where)
+
+
+def _axes_of(p: Pos) -> tuple:
+    return p.edits if p.key != "DEFAULT" else tuple((i, 100.0) for i in range(1, 7))
+
+
+PARTIAL = "AXES"  # the key of a speed that sets some axes over the one in force at the entry
+
+
+def compose_speeds(speeds: frozenset, before: frozenset, callee: str | None = None,
+                   line: int | None = None) -> frozenset:
+    """``speeds`` (a routine's, with ENTRY and partial ones) over ``before``, the speeds in force
+    where it was entered: ENTRY is ``before``, a partial speed sets its axes over each of them."""
+    out = []
+    for p in speeds:
+        if p.kind == "entry":
+            out.append(before)
+        elif p.kind == "unknown":
+            out.append({p if callee is None else unknown(Kind.AFTER_CALL, callee, line, inner=p.cause)})
+        else:
+            where = p.where if callee is None else f"where {callee}() ends (CALL at line {line})"
+            if p.key != PARTIAL:
+                out.append({replace(p, where=where)})
+                continue
+            for q in before:
+                if q.kind == "unknown":
+                    out.append({q})
+                    continue
+                axes = dict(_axes_of(q)) if q.kind != "entry" else {}
+                axes.update(dict(p.edits))
+                axes = tuple(sorted(axes.items()))
+                still_partial = q.kind == "entry" or q.key == PARTIAL
+                out.append({Pos("literal", PARTIAL, edits=axes, line=p.line, where=where) if still_partial
+                            else speed(axes, p.line, where)})
+    return union(*out)
 
 
 def unknown(kind: Kind, subject: str = "", line: int | None = None, **more) -> Pos:
@@ -138,6 +184,7 @@ class State:
     positions: frozenset
     env: tuple = ()  # sorted ((NAME, Pos), ...): point variables assigned in the routine
     armed: frozenset = frozenset()  # causes.Armed: the moving interrupts switched on
+    speeds: frozenset = frozenset({ENTRY})  # the PTP speeds in force (Pos: ENTRY, VEL v, unknown)
 
 
 def join(states: list[State]) -> State:
@@ -154,7 +201,7 @@ def join(states: list[State]) -> State:
         else:
             env.append((k, unknown(Kind.VAR_DIFFERS, k)))
     return State(union(*(s.positions for s in states)), tuple(env),
-                 frozenset().union(*(s.armed for s in states)))
+                 frozenset().union(*(s.armed for s in states)), union(*(s.speeds for s in states)))
 
 
 def _base(key: str) -> str:
@@ -231,6 +278,9 @@ class FlowResults:
     global_handlers: dict[int, tuple] = field(default_factory=dict)  # GLOBAL INTERRUPT n -> (module, handler)
     global_routines: dict[str, str] = field(default_factory=dict)  # NAME -> routine id
     unparsed: tuple = ()  # Unparsed: the files of the tree that do not parse
+    speed_summaries: dict[str, frozenset] = field(default_factory=dict)  # the speeds it leaves in force
+    speed_entries: dict[str, frozenset] = field(default_factory=dict)  # the speeds in force at its entry
+    hints: object = None  # krl.hints.Hints: the project file's facts the analysis used
 
 
 class Engine:
@@ -238,9 +288,10 @@ class Engine:
     ``known``: what the analysis of the rest of the tree found."""
 
     def __init__(self, modules: list[Module], in_tree: bool = False, known: FlowResults | None = None,
-                 unparsed: tuple = ()):
+                 unparsed: tuple = (), hints=None):
         known = known or FlowResults()
         self.in_tree = in_tree
+        self.hints = hints if hints is not None else known.hints  # krl.hints.Hints or None
         self.unparsed: tuple[Unparsed, ...] = tuple(unparsed) or known.unparsed
         self.modules = {m.id: m for m in modules}
         self.routines: dict[str, tuple[Module, Routine]] = {}
@@ -259,6 +310,10 @@ class Engine:
                 if (i == 0 or r.is_global) and r.name.upper() not in self.global_routines:
                     self.global_routines[r.name.upper()] = rid
         self.known_summaries = dict(known.summaries)
+        self.known_speed_summaries = dict(known.speed_summaries)
+        self.known_speed_entries = dict(known.speed_entries)
+        self.speed_summaries: dict[str, frozenset] = {}
+        self.speed_entries: dict[str, frozenset] = {}
         self.known_assigned: dict[str, frozenset] = dict(known.assigned)
         self.assigned_names: dict[str, frozenset] = {}
         self.own_assigned: dict[str, tuple[frozenset, frozenset]] = {}
@@ -306,7 +361,8 @@ class Engine:
             resumable={rid: self.resumable(rid) for rid in self.routines},
             handlers={k: dict(v) for k, v in self.handlers.items()},
             global_handlers=dict(self.global_handlers), global_routines=dict(self.global_routines),
-            unparsed=self.unparsed)
+            unparsed=self.unparsed, speed_summaries=dict(self.speed_summaries),
+            speed_entries=dict(self.speed_entries), hints=self.hints)
 
     # ---- calls --------------------------------------------------------------------------
     def callee(self, mod: Module, name: str, text: str, line: int):
@@ -320,6 +376,8 @@ class Engine:
             return "unknown", Cause(Kind.BAS_ACTION, m.group(1) if m else "?", line, mod.id, written)
         if name in calls:
             return "pass", None
+        if self.hints and (fact := self.hints.call(name)) is not None:
+            return "fact", fact  # the project file says what it does, with its source or without
         rid = self.local.get((mod.id, name)) or self.global_routines.get(name)
         if rid is not None:
             return "rid", rid
@@ -350,7 +408,19 @@ class Engine:
         cfg, states = self.run(rid)
         out = states[1].positions if states[1] is not None else frozenset()
         self.summaries[rid] = out
+        self.speed_summaries[rid] = states[1].speeds if states[1] is not None else frozenset()
         return out
+
+    def speed_summary(self, rid: str) -> frozenset:
+        """The PTP speeds routine ``rid`` leaves in force (ENTRY: a path that sets none)."""
+        if self.hints and (fact := self.hints.speed(rid.rsplit("::", 1)[-1])) is not None:
+            return frozenset({self._fact_speed(fact)})
+        if rid not in self.routines:
+            return self.known_speed_summaries.get(rid, frozenset({unknown(Kind.NOT_ANALYSED, rid)}))
+        if rid in self.busy:
+            return frozenset({unknown(Kind.RECURSIVE, self.routines[rid][1].name)})
+        self.summary(rid)
+        return self.speed_summaries[rid]
 
     def run(self, rid: str, armed: frozenset = frozenset()):
         """The control-flow graph of ``rid`` and the in-state of each node (entry = ENTRY, with
@@ -383,7 +453,7 @@ class Engine:
         else:  # a safety net (finite lattice): what did not settle is not known
             why = unknown(Kind.NO_FIXPOINT, f"{routine.name}()", routine.span.line, file=mod.id,
                           detail=str(MAX_PASSES))
-            ins = [None if s is None else State(frozenset({why})) for s in ins]
+            ins = [None if s is None else State(frozenset({why}), speeds=frozenset({why})) for s in ins]
         self.busy.discard(rid)
         self.runs[key] = (cfg, ins)
         return self.runs[key]
@@ -440,6 +510,9 @@ class Engine:
         k = node.kind
         if k == "motion":
             pos, _ = self.target(mod, s.motion, state)
+            if s.motion.vel_percent and s.motion.kind in ("PTP", "SPTP", "PTP_REL", "SPTP_REL"):
+                axes = tuple((i, float(s.motion.vel_percent)) for i in range(1, 7))  # its inline form's BAS
+                state = replace(state, speeds=frozenset({speed(axes, s.line, f"set at line {s.line}")}))
             return state if pos is None else replace(state, positions=frozenset({pos}))
         if k == "call":  # functions in its arguments run first
             state = self._functions(mod, s.text[s.text.find("(") + 1:], s.line, state, rid)
@@ -473,9 +546,15 @@ class Engine:
             env = tuple((k, unknown(Kind.PASSED, k, line, detail=name) if _base(k) in passed else v)
                         for k, v in env)
         if how == "pass":
-            return replace(state, env=env)
-        if how == "unknown":
-            return State(frozenset({unknown_by(what)}), env, state.armed)
+            return replace(state, env=env, speeds=self._bas_speed(text, line, state.speeds) if name == "BAS"
+                           else state.speeds)
+        if how == "fact":
+            return self._call_fact(mod, what, name, line, state, env)
+        if how == "unknown":  # it may move the robot and set the speed
+            speeds = frozenset({unknown_by(what)})
+            if self.hints and (sp := self.hints.speed(name)) is not None:
+                speeds = frozenset({self._fact_speed(sp)})
+            return State(frozenset({unknown_by(what)}), env, state.armed, speeds)
         callee = self.routines[what][1].name if what in self.routines else text.split("(")[0].strip()
         changed = self.assigned(what)
         if changed:  # what the callee (or its callees) assigns is not what it was before the call
@@ -492,7 +571,46 @@ class Engine:
                          | self.resumable(what))
         after = union(after, frozenset(unknown(Kind.RESUME_LANDS, h, line, detail=callee, number=n)
                                        for n, h in landing if n in here))
-        return State(after, env, state.armed | self._still_on(mod, what, callee))
+        speeds = compose_speeds(self.speed_summary(what), state.speeds, callee, line)
+        return State(after, env, state.armed | self._still_on(mod, what, callee), speeds)
+
+    @staticmethod
+    def _fact_speed(fact) -> Pos:
+        axes = tuple((i, fact.vel_percent) for i in range(1, 7))
+        return speed(axes, fact.cause.line, f"({fact.cause.text()})")
+
+    def _call_fact(self, mod, fact, name: str, line: int, state: State, env) -> State:
+        """The state after a call the project file describes."""
+        note = fact.cause.text()
+        if not fact.moves:
+            after = frozenset(p if p.kind != "point" and p.kind != "literal"
+                              else replace(p, where=f"{p.where} ({note})".strip()) for p in state.positions)
+        elif fact.ends:
+            key = _target_key(fact.ends) or fact.ends.upper()
+            after = frozenset({replace(self.point(mod, fact.ends, key), line=line, where=f"({note})")})
+        else:
+            key = literal_key(fact.axes)
+            after = frozenset({Pos("literal", key, label=key, line=line, where=f"({note})",
+                                   literal=fact.axes)})
+        speeds = state.speeds
+        if self.hints and (sp := self.hints.speed(name)) is not None:
+            speeds = frozenset({self._fact_speed(sp)})
+        return State(after, env, state.armed, speeds)
+
+    @staticmethod
+    def _bas_speed(text: str, line: int, speeds: frozenset) -> frozenset:
+        """The speeds after a BAS call: #PTP_PARAMS sets VEL, #INITMOV the default."""
+        action = _BAS_ARG.match(text).group(1).upper()
+        if action == "INITMOV":
+            return frozenset({replace(DEFAULT_SPEED, line=line, where=f"BAS(#INITMOV) at line {line}")})
+        if action != "PTP_PARAMS":
+            return speeds
+        m = _BAS_VALUE.match(text.strip())
+        value = m.group(1) if m else "?"
+        if not _NUMBER.fullmatch(value):
+            return frozenset({unknown(Kind.SPEED_COMPUTED, f"BAS(#PTP_PARAMS, {value})", line)})
+        axes = tuple((i, float(value)) for i in range(1, 7))
+        return frozenset({speed(axes, line, f"set at line {line}")})
 
     def resumable(self, rid: str) -> frozenset:
         """(interrupt, handler) whose handler may RESUME while routine ``rid`` runs (switched on
@@ -590,16 +708,19 @@ class Engine:
         for name, called, how, rid in self.calls_in(mod, text, line):
             if name in expression_keywords():
                 continue
-            if how == "rid" and (self.summary(rid) != frozenset({ENTRY}) or self.assigned(rid)):
+            acts = how == "rid" and (self.summary(rid) != frozenset({ENTRY}) or self.assigned(rid))
+            if how == "fact" or acts:
                 state = self._call(mod, name, called, line, state, caller, args=False)
             elif how == "unknown":  # a function whose source is not in the tree: it may move
-                state = replace(state, positions=frozenset({unknown(
-                    Kind.NO_SOURCE_FUNCTION, called.split("(")[0].strip(), line, file=mod.id,
-                    detail=self.sources)}))
+                why = unknown(Kind.NO_SOURCE_FUNCTION, called.split("(")[0].strip(), line, file=mod.id,
+                              detail=self.sources)
+                state = replace(state, positions=frozenset({why}), speeds=frozenset({why}))
         return state
 
     def _assign(self, mod, text, line, state: State, caller: str) -> State:
         state = self._functions(mod, text, line, state, caller)
+        if (v := _VEL_AXIS.fullmatch(text.strip())) is not None:
+            return replace(state, speeds=self._axis_speed(int(v.group(1)), v.group(2), line, state.speeds))
         m = _ASSIGN.fullmatch(text.strip())
         if m is None or text.lstrip().startswith("$"):
             return state
@@ -625,6 +746,15 @@ class Engine:
             return replace(state, env=tuple(sorted(env.items())))
         env[name] = self._value(mod, rhs, line, name, dict(state.env))
         return replace(state, env=tuple(sorted(env.items())))
+
+    @staticmethod
+    def _axis_speed(axis: int, rhs: str, line: int, speeds: frozenset) -> frozenset:
+        """The speeds after ``$VEL_AXIS[axis] = rhs``: the other axes keep theirs (100 % where
+        nothing on the path set them)."""
+        if not _NUMBER.fullmatch(rhs):
+            return frozenset({unknown(Kind.SPEED_COMPUTED, f"$VEL_AXIS[{axis}] = {rhs}", line)})
+        partial = Pos("literal", PARTIAL, edits=((axis, float(rhs)),), line=line, where=f"set at line {line}")
+        return compose_speeds(frozenset({partial}), speeds)
 
     def _value(self, mod, rhs: str, line: int, name: str, env: dict) -> Pos:
         if rhs.startswith("{"):
@@ -668,9 +798,14 @@ class Engine:
                 how, what = "rid", rid  # a local routine of the module that declared it
             else:
                 how, what = self.callee(mod, handler.upper(), handler + "()", line)
-            if how == "pass":
+            if how == "pass" or (self.hints and self.hints.interrupt(n, handler) is not None):
                 continue
-            if how == "rid":
+            if how == "fact":
+                if not what.moves:
+                    continue
+                ends = f"{what.ends or literal_key(what.axes)} ({what.cause.text()})"
+                why = Cause(Kind.HANDLER_MOVES, handler, line, mod.id, ends, n)
+            elif how == "rid":
                 summ = self.summary(what)
                 resumes = sorted((p.cause for p in summ
                                   if p.kind == "unknown" and p.cause.kind is Kind.RESUMES),
@@ -682,10 +817,10 @@ class Engine:
                     continue  # does not move, or returns to where it was
                 ends = ", ".join(p.text() if p.kind != "unknown" else f"a position not known ({p.text()})"
                                  for p in sorted(summ, key=_order) if p.kind != "entry")
-                why = (Cause(Kind.HANDLER_MOVES, handler, line, mod.id, ends) if ends
-                       else Cause(Kind.HANDLER_NEVER_RETURNS, handler, line, mod.id))
+                why = (Cause(Kind.HANDLER_MOVES, handler, line, mod.id, ends, n) if ends
+                       else Cause(Kind.HANDLER_NEVER_RETURNS, handler, line, mod.id, number=n))
             else:
-                why = Cause(Kind.HANDLER_NO_SOURCE, handler, line, mod.id, self.sources)
+                why = Cause(Kind.HANDLER_NO_SOURCE, handler, line, mod.id, self.sources, n)
             armed.add(Armed(n, handler, line, why))
         return replace(state, armed=frozenset(armed))
 
@@ -695,11 +830,15 @@ class Engine:
         The join is a fixpoint over the call sites, bounded by MAX_ENTRY_PASSES: should it not settle,
         every routine whose entry still changed is entered from an unknown place (NO_FIXPOINT)."""
         result: dict[str, frozenset] = {}
+        fixed: set[str] = set()  # entries the project file names
         for mod in self.modules.values():
             for i, r in enumerate(mod.routines):
                 rid = f"{mod.id}::{r.name.upper()}"
                 if rid in self.known_entries:
                     result[rid] = self.known_entries[rid]
+                elif self.hints and (fact := self.hints.start(r.name, mod.id)) is not None:
+                    result[rid] = frozenset({self._start_fact(mod, fact)})
+                    fixed.add(rid)
                 elif not self.in_tree and (i == 0 or r.is_global):
                     result[rid] = frozenset({unknown(Kind.ENTRY, r.name)})  # one file: callers not known
                 else:  # the join over the call sites (in a tree: a program it does not call starts anywhere)
@@ -714,8 +853,8 @@ class Engine:
                 for _, called, how, callee in self.calls_in(mod, text, node.line):
                     if how == "rid" and callee in self.routines and callee not in self.known_entries:
                         written = called.split("(")[0].strip()
-                        sites.append((rid, callee, state.positions, written, node.line, at))
-        called = {callee for _, callee, _, _, _, _ in sites}
+                        sites.append((rid, callee, state.positions, written, node.line, at, state.speeds))
+        called = {callee for _, callee, *_ in sites}
         for failed in self.unparsed:  # its calls are not known: each routine it names may be called
             for rid, (_, r) in self.routines.items():
                 name = r.name.upper()
@@ -729,12 +868,18 @@ class Engine:
         for rid, (_, r) in self.routines.items():
             if rid not in called and not result[rid]:
                 result[rid] = frozenset({unknown(Kind.ENTRY, r.name)})  # no call reaches it
+        speeds = {rid: self.known_speed_entries.get(rid) or self._initial_speeds(result[rid], rid in called)
+                  for rid in self.routines}
         for _ in range(MAX_ENTRY_PASSES):
             changed = set()
-            for caller, callee, positions, name, line, at in sites:
+            for caller, callee, positions, name, line, at, speeds_here in sites:
+                new = union(speeds[callee], compose_speeds(speeds_here, speeds[caller]))
+                if new != speeds[callee]:
+                    speeds[callee] = new
+                    changed.add(callee)
                 here = self.substitute_entry(positions, result.get(caller, frozenset()), name, line)
                 new = union(result[callee], here)
-                if new != result[callee]:
+                if new != result[callee] and callee not in fixed:
                     result[callee] = new
                     changed.add(callee)
                 state = self.run(caller, armed[caller])[1][at]  # with the caller's own inherited ones
@@ -753,12 +898,31 @@ class Engine:
                                                  file=self.routines[rid][0].id,
                                                  detail=str(MAX_ENTRY_PASSES))})
         self.entry_armed = armed
+        self.speed_entries = {rid: value or frozenset({DEFAULT_SPEED}) for rid, value in speeds.items()}
         for mod in self.modules.values():
             for r in mod.routines:
                 rid = f"{mod.id}::{r.name.upper()}"
                 if not result[rid]:
                     result[rid] = frozenset({unknown(Kind.ENTRY, r.name)})
         return result
+
+    def _start_fact(self, mod: Module, fact) -> Pos:
+        where = f"({fact.cause.text()})"
+        if fact.axes is not None:
+            key = literal_key(fact.axes)
+            return Pos("literal", key, label=key, where=where, literal=fact.axes)
+        key = _target_key(fact.point) or fact.point.upper()
+        return replace(self.point(mod, fact.point, key), where=where)
+
+    @staticmethod
+    def _initial_speeds(entry: frozenset, called: bool) -> frozenset:
+        """The speeds at a routine's entry before the call sites join in: the default where it
+        is entered from where no call is seen (a program's start), a file that does not parse
+        may set any speed."""
+        start = any(p.kind == "unknown" and p.cause.kind is Kind.ENTRY for p in entry)
+        out = {DEFAULT_SPEED} if start or not called else set()
+        failed = {p for p in entry if p.kind == "unknown" and p.cause.kind is Kind.PARSE_FAILED}
+        return frozenset(out | failed)
 
     @staticmethod
     def substitute_entry(positions: frozenset, entry: frozenset, name: str, line: int) -> frozenset:
@@ -777,6 +941,7 @@ class Engine:
         for rid, (mod, routine) in self.routines.items():
             cfg, ins = self.run(rid, self.entry_armed.get(rid, frozenset()))
             entry = entries.get(rid, frozenset({unknown(Kind.ENTRY, routine.name)}))
+            speed_entry = self.speed_entries.get(rid, frozenset({DEFAULT_SPEED}))
             for node, state in zip(cfg.nodes, ins, strict=True):
                 if node.kind != "motion":
                     continue
@@ -787,6 +952,7 @@ class Engine:
                 _, value = self.target(mod, motion, state)
                 motion.target_value = value
                 motion.start = decide(motion, state, entry, routine.name)
+                motion.speed = decide_speed(state.speeds, speed_entry)
 
 
 def _entry_text(cause: Cause, state: State, routine: str) -> str:
@@ -834,6 +1000,27 @@ def decide(motion: Motion, state: State, entry: frozenset, routine: str) -> Star
                      candidates=candidates)
 
 
+def decide_speed(speeds: frozenset, entry: frozenset) -> SpeedInfo:
+    """The PTP speed in force at a motion from the speeds on its paths (ENTRY: its routine's
+    entry speeds); known only when every path agrees."""
+    conc = sorted(compose_speeds(speeds, entry), key=_order)
+    unknowns = [p for p in conc if p.kind == "unknown"]
+    if unknowns:
+        texts = dict.fromkeys(p.text() for p in unknowns)
+        return SpeedInfo(False, reason="speed not known: " + "; ".join(texts),
+                         causes=tuple(dict.fromkeys(p.cause for p in unknowns)))
+    values = {None if p.key == "DEFAULT" else min([100.0, *(v for _, v in p.edits if v > 0)]): p
+              for p in conc}
+    if len(values) > 1:
+        return SpeedInfo(False, reason="speed not known: paths set different speeds: " + ", ".join(
+            ("the default" if v is None else f"VEL {v:g} %") + (f" {p.where}" if p.where else "")
+            for v, p in values.items()))
+    if not values:
+        return SpeedInfo(True)
+    [(vel, p)] = values.items()
+    return SpeedInfo(True, vel, f"VEL {vel:g} % {p.where}".strip() if vel is not None else "")
+
+
 def analyse_program(program: Program, tree=None) -> None:
     """Set ``Motion.start`` for every motion of ``program``; with ``tree`` (a TreeIndex) calls
     into other files, global points and entries from call sites across the tree count."""
@@ -842,6 +1029,7 @@ def analyse_program(program: Program, tree=None) -> None:
         mod = Module(mid, program.name, program.routines, tree.local_points.get(mid), tree.global_point_names)
         engine = Engine([mod], in_tree=True, known=tree.flow)
         engine.analyse(engine.entries())
+        apply_move_facts(program, tree.flow.hints)
         return
     engine = Engine([Module(mid, program.name, program.routines)])
     engine.analyse(engine.entries())

@@ -127,6 +127,19 @@ class StartInfo:
 
 
 @dataclass
+class SpeedInfo:
+    """The PTP speed in force at a motion as the flow analysis follows it (:mod:`krlopt.krl.flow`):
+    ``BAS(#PTP_PARAMS, v)``, ``$VEL_AXIS[i] = v`` and inline forms, also set in a routine called
+    before or in the callers. ``vel_percent`` None: nothing sets it on any path (the written
+    default: the motion's own routine or 100 %)."""
+
+    known: bool
+    vel_percent: float | None = None
+    reason: str = ""  # where it is set, or why it is not known
+    causes: tuple = ()  # krl.causes.Cause when not known
+
+
+@dataclass
 class Motion:
     """One motion statement (PTP, LIN, CIRC, SPTP, SLIN, SCIRC, and _REL forms)."""
 
@@ -146,6 +159,7 @@ class Motion:
     start: StartInfo = field(default_factory=lambda: StartInfo(False, reason="not analysed"))
     text: str = ""  # statement source text
     target_value: object = None  # flow.Pos when the target variable was assigned in code before
+    speed: SpeedInfo | None = None  # the PTP speed the flow analysis follows to it (None: not analysed)
 
     @property
     def line(self) -> int:

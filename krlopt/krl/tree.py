@@ -19,6 +19,7 @@ from pathlib import Path
 from ..errors import KrlError
 from .discover import discover_all, find_config
 from .flow import Engine, FlowResults, Module, Unparsed, module_id
+from .hints import Hints, HintsError, apply_move_facts, find_hints, load_hints
 from .model import Aggregate, Declaration, Program
 
 POINT_TYPES = {"E6POS", "E6AXIS", "POS", "AXIS", "FRAME"}
@@ -94,12 +95,15 @@ def _table(decls, keep) -> dict[str, list[Declaration]]:
     return out
 
 
-def build_tree(paths, config: Path | None = None, programs: list[Program] | None = None) -> TreeIndex:
+def build_tree(paths, config: Path | None = None, programs: list[Program] | None = None,
+               hints: Hints | None = None) -> TreeIndex:
     """The index of the trees below ``paths``; ``programs`` already parsed are used as they are
     (scan parses every file anyway) and get their starts analysed with the whole tree (and
     ``tree`` set), the others are parsed here. A .src that does not parse is left out of the
     analysis (the command reports it where it parses it), but the routines it names may be
-    called from it: they are entered from a place not known (flow.Unparsed)."""
+    called from it: they are entered from a place not known (flow.Unparsed). ``hints``: the
+    project file's facts (default: the krlopt.toml of the only root, when there is one), checked
+    against the tree (:class:`~krlopt.krl.hints.HintsError`)."""
     from .parse import parse_dat, parse_src
 
     found = discover_all(paths)
@@ -142,13 +146,73 @@ def build_tree(paths, config: Path | None = None, programs: list[Program] | None
     names = index.global_point_names
     modules = [Module(module_id(p), p.name, p.routines, index.local_points.get(module_id(p)), names)
                for p in parsed if p.src is not None]
-    engine = Engine(modules, in_tree=True, unparsed=tuple(unparsed))
+    if hints is None and len(paths) == 1 and (found_hints := find_hints(paths[0])) is not None:
+        hints = load_hints(found_hints)
+    engine = Engine(modules, in_tree=True, unparsed=tuple(unparsed), hints=hints or None)
+    if hints:
+        check_against_tree(hints, engine, index, parsed)
     index.modules = {m.id for m in modules}
     index.flow = engine.results()
     engine.analyse(index.flow.entries)  # the starts of every program parsed here, with the whole tree
     for program in parsed:
         program.tree = index
+        apply_move_facts(program, hints)
     return index
+
+
+def check_against_tree(hints: Hints, engine: Engine, index: TreeIndex, parsed: list[Program]) -> None:
+    """Every routine, point, interrupt and move the project file names exists in the tree."""
+    from .cfg import build_cfg, called_in
+    from .hints import _path_ends_with
+
+    routines = {r.name.upper() for _, r in engine.routines.values()}
+    called = set()
+    for mod, r in engine.routines.values():
+        for node in build_cfg(r.name, r.body, r.span.line, r.span.end_line).nodes:
+            text = called_in(node.stmt) if node.stmt is not None and node.kind != "motion" else ""
+            called |= {name for name, *_ in engine.calls_in(mod, text, node.line)}
+    handlers = {(n, h.upper()) for table in engine.handlers.values() for n, h in table.items()}
+    called |= {h for _, h in handlers}
+    points = set(index.global_point_names) | {n for names in index.local_points.values() for n in names}
+    problems = []
+
+    def bad(fact, message):
+        problems.append((hints.path, fact.cause.line, message))
+
+    def point_ok(name):
+        return name.split("[")[0].strip().upper() in points
+
+    for fact in hints.calls:
+        if fact.name not in called and fact.name not in routines:
+            bad(fact, f"[[call]] {fact.name}: no routine of that name is called in the tree")
+        if fact.ends and not point_ok(fact.ends):
+            bad(fact, f"[[call]] {fact.name}: ends = {fact.ends!r} is not a point declared in the tree")
+    for fact in hints.starts:
+        mods = [mod.id for mod, r in engine.routines.values() if r.name.upper() == fact.routine
+                and (fact.file is None or _path_ends_with(mod.id, fact.file))]
+        if not mods:
+            where = f" in a file ending with {fact.file!r}" if fact.file else ""
+            bad(fact, f"[[start]] {fact.routine}: no routine of that name{where} is in the tree")
+        if fact.point and not point_ok(fact.point):
+            bad(fact, f"[[start]] {fact.routine}: point = {fact.point!r} is not a point declared in the tree")
+    for fact in hints.interrupts:
+        numbers = {n for n, _ in handlers}
+        if fact.number not in numbers:
+            bad(fact, f"[[interrupt]] {fact.number}: no INTERRUPT DECL {fact.number} is in the tree")
+        elif fact.routine and (fact.number, fact.routine) not in handlers:
+            bad(fact, f"[[interrupt]] {fact.number}: its handler in the tree is not {fact.routine}()")
+    for fact in hints.speeds:
+        if fact.routine not in called and fact.routine not in routines:
+            bad(fact, f"[[speed]] {fact.routine}: no routine of that name is called in the tree")
+    for fact in hints.moves:
+        found = [p for p in parsed if p.src is not None
+                 and _path_ends_with(str(Path(p.src.path).resolve()), fact.file)]
+        if not found:
+            bad(fact, f"[[move]] file = {fact.file!r}: no .src of the tree ends with it")
+        elif not any(m.line == fact.line for p in found for m in p.motions):
+            bad(fact, f"[[move]] {fact.file}:{fact.line}: no motion at that line")
+    if problems:
+        raise HintsError(problems)
 
 
 def _short(exc: KrlError) -> str:
@@ -158,12 +222,14 @@ def _short(exc: KrlError) -> str:
     return f"line {line}: {message}" if line else message
 
 
-def trees_by_src(paths, config: Path | None = None, programs: list[Program] | None = None) -> dict:
+def trees_by_src(paths, config: Path | None = None, programs: list[Program] | None = None,
+                 hints: Hints | None = None) -> dict:
     """The tree index of each input root (built once per root), by the resolved path of the
-    .src files below it: what scan and the batch hand to each program."""
+    .src files below it: what scan and the batch hand to each program. ``hints`` (--hints)
+    applies to every root; without it each root's own krlopt.toml does."""
     out: dict[Path, TreeIndex] = {}
     for root in paths:
-        tree = build_tree([root], config, programs)
+        tree = build_tree([root], config, programs, hints)
         for files in discover_all([root]).programs:
             if files.src is not None:
                 out.setdefault(files.src.resolve(), tree)

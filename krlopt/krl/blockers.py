@@ -1,0 +1,164 @@
+"""What blocks the most moves: every cause of an unknown start, end or speed, and the
+project-file entry (:mod:`krlopt.krl.hints`) that would lift it, ranked greedily.
+
+A move is resolvable when its start, its end and its speed are known. Each cause is named by
+its root (:meth:`Cause.root`), so "after CALL a() ...: after CALL SetBaseTool() ..." and a
+direct call of SetBaseTool() are one blocker. The ranking re-runs the analysis: the first
+hint is the one lifting the cause that blocks the most moves; with it taken, the analysis runs
+again (lifting a cause can show the next one on the same paths), and so on. ``unlocks_after``
+is the number of resolvable moves with this hint and all above it, as that re-run counts them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from .causes import Cause, Kind
+from .hints import HintsError
+
+MAX_STEPS = 10  # hints ranked by re-running the analysis (each one re-run of the whole tree)
+_NO_HINT = {  # what the project file cannot settle, and why
+    Kind.RECURSIVE: "recursion", Kind.NO_FIXPOINT: "analysis bound", Kind.VAR_DIFFERS: "computed at run time",
+    Kind.VAR_INDEX: "computed at run time", Kind.FIELD_COMPUTED: "computed at run time",
+    Kind.VALUE_UNREADABLE: "computed at run time", Kind.COMPUTED: "computed at run time",
+    Kind.SYSTEM_VALUE: "computed at run time", Kind.RELATIVE: "a relative move",
+    Kind.EXPRESSION_TARGET: "computed at run time", Kind.SYSTEM_TARGET: "computed at run time",
+    Kind.BRAKE: "the robot stops anywhere", Kind.PARSE_FAILED: "fix the file",
+}
+
+
+@dataclass
+class Blocker:
+    cause: str  # for people
+    moves: int  # the moves it blocks (when it was ranked)
+    hint: str | None  # a complete krlopt.toml entry, or None
+    unlocks_after: int | None = None  # resolvable moves with this hint and all above it
+    key: tuple = ()
+
+    def to_dict(self) -> dict:
+        return {"cause": self.cause, "moves": self.moves, "hint": self.hint,
+                "unlocks_after": self.unlocks_after}
+
+
+def _toml(kind: str, **values) -> str:
+    def value(v):
+        return ("true" if v else "false") if isinstance(v, bool) else repr(v) if isinstance(v, int | float) \
+            else '"' + str(v).replace('"', '\\"') + '"'
+    return f"[[{kind}]]\n" + "".join(f"{k} = {value(v)}\n" for k, v in values.items())
+
+
+def _speed_routine(cause: Cause) -> str | None:
+    """The routine that holds a speed cause's statement: the innermost call on its chain."""
+    name = None
+    while cause.kind in (Kind.AFTER_CALL, Kind.TARGET_UNKNOWN) and cause.inner is not None:
+        if cause.kind is Kind.AFTER_CALL:
+            name = cause.subject
+        cause = cause.inner
+    return name
+
+
+def describe(cause: Cause, home: str | None, ends: Callable[[str], str | None] = lambda name: None
+             ) -> tuple[tuple, str, str | None]:
+    """(key, text, hint) of one cause on a move's paths; ``home``: the HOME point of
+    $config.dat, ``ends(routine)``: the one point a routine ends at (None: none or several)."""
+    root = cause.root()
+    k = root.kind
+    if k in (Kind.NO_SOURCE, Kind.NO_SOURCE_FUNCTION):
+        name = root.subject
+        return ((k.value, name.upper()), f"{name}() has no source in the tree (it may move the robot and set "
+                "the speed)", _toml("call", name=name, moves=False))
+    if k is Kind.BAS_ACTION:
+        return ((k.value, root.subject.upper()), f"BAS(#{root.subject}) is not known not to move", None)
+    if k is Kind.HANDLER_NO_SOURCE:
+        return ((k.value, root.number, root.subject.upper()),
+                f"interrupt {root.number}: its handler {root.subject}() has no source in the tree and "
+                "may fire",
+                _toml("interrupt", number=root.number, routine=root.subject, moves=False))
+    if k in (Kind.HANDLER_MOVES, Kind.HANDLER_NEVER_RETURNS):
+        return ((k.value, root.number, root.subject.upper()),
+                f"interrupt {root.number}: its handler {root.subject}() moves the robot ({root.text()})",
+                None)
+    if k is Kind.NO_DECL:
+        return ((k.value, root.number),
+                f"interrupt {root.number} is switched on, declared nowhere in the tree", None)
+    if k in (Kind.RESUMES, Kind.RESUME_LANDS):
+        return ((k.value, root.subject.upper()), f"an interrupt handler RESUMEs: {root.text()}", None)
+    if k is Kind.ENTRY:
+        name = root.subject
+        if home is not None:
+            return ((k.value, name.upper()),
+                    f"where {name}() is entered: no call in the tree says (proposed: {home}, the HOME of "
+                    "$config.dat, where a program started by the operator or a BCO run begins)",
+                    _toml("start", routine=name, point=home))
+        if (end := ends(name)) is not None:
+            return ((k.value, name.upper()),
+                    f"where {name}() is entered: no call in the tree says (proposed: {end}, where it ends: "
+                    "a program run in a cycle starts where the last cycle left the robot)",
+                    _toml("start", routine=name, point=end))
+        return ((k.value, name.upper()), f"where {name}() is entered: no call in the tree says", None)
+    if k is Kind.SPEED_COMPUTED:
+        routine = _speed_routine(cause)
+        text = f"the speed is computed on the controller ({root.subject}"
+        if routine is None:
+            return ((k.value, root.subject, root.line), text + f", line {root.line})", None)
+        return ((k.value, routine.upper()), text + f" in {routine}(); proposed: 100 %, put in the speed it "
+                "really sets)", _toml("speed", routine=routine, vel_percent=100))
+    if k is Kind.UNKNOWN_STATEMENT:
+        return ((k.value, root.subject.split()[0].upper()), f"a statement the analysis does not know: "
+                f"{root.subject.split()[0]}", None)
+    why = _NO_HINT.get(k, "not a fact of the project file")
+    return ((k.value, root.text()), f"{root.text()} ({why})", None)
+
+
+@dataclass
+class MoveState:
+    """One PTP move as the ranking sees it after a run: resolvable, or the causes blocking it."""
+
+    resolvable: bool
+    causes: list  # [(key, text, hint)]
+
+
+def rank(run: Callable[[str], list[MoveState]], base: str = "", steps: int = MAX_STEPS) -> tuple[list, int]:
+    """(blockers, resolvable moves without hints) ranked greedily. ``run(hints_text)`` analyses
+    the tree with that project-file text (``base``, the user's own file, then the hints taken)
+    and gives each move's state."""
+    states = run(base)
+    before = sum(s.resolvable for s in states)
+    counted = _count(states)
+    taken, out, text, invalid = set(), [], base, set()
+    for _ in range(steps):
+        candidates = [(n, key) for key, (n, _, hint) in counted.items()
+                      if hint is not None and key not in taken]
+        if not candidates:
+            break
+        n, key = max(candidates, key=lambda c: (c[0], str(c[1])))
+        _, cause, hint = counted[key]
+        taken.add(key)
+        tried = text + ("\n" if text and not text.endswith("\n") else "") + ("\n" if text else "") + hint
+        try:
+            states = run(tried)
+        except HintsError:  # a proposal the tree does not bear out: listed without it
+            counted[key] = (n, cause, None)
+            invalid.add(key)
+            continue
+        text = tried
+        out.append(Blocker(cause, n, hint, sum(s.resolvable for s in states), key))
+        counted = _count(states)
+    first = _count(run(base)) if out else counted  # the causes of the plain run, for the rest
+    listed = {b.key for b in out}
+    rest = sorted(((n, cause, hint, key) for key, (n, cause, hint) in first.items() if key not in listed),
+                  key=lambda r: (-r[0], r[1]))
+    out += [Blocker(cause, n, None if key in invalid else hint, None, key) for n, cause, hint, key in rest]
+    return out, before
+
+
+def _count(states: list[MoveState]) -> dict:
+    counted: dict = {}
+    for s in states:
+        if s.resolvable:
+            continue
+        for key, text, hint in {c[0]: c for c in s.causes}.values():
+            n, _, _ = counted.get(key, (0, text, hint))
+            counted[key] = (n + 1, text, hint)
+    return counted
