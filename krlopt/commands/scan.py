@@ -164,6 +164,36 @@ def scan_paths(paths, all_ptp: bool = False, robot: str | None = None, config_pa
     return doc
 
 
+def _start_proposals(tree, motions):
+    """``suggest(routine)`` for the [[start]] hints: the point the program itself suggests for
+    where ``routine`` is entered: the one the other paths to its unknown starts come from
+    (most often), else the HOME of $config.dat, else the one point the routine ends at."""
+    from collections import Counter
+
+    from ..krl.causes import Kind
+
+    declared = set(tree.global_point_names) | {n for names in tree.local_points.values() for n in names}
+    tally: dict[str, Counter] = {}
+    for m in motions:
+        entries = {c.root().subject.upper() for c in m.start.causes if c.root().kind is Kind.ENTRY}
+        for name in entries:
+            tally.setdefault(name, Counter()).update(c for c in m.start.candidates if c.upper() in declared)
+    home = next((h for h in ("XHOME", "HOME") if h in tree.config_names), None)
+
+    def suggest(name: str):
+        if tally.get(name.upper()):
+            point, _ = max(tally[name.upper()].items(), key=lambda kv: (kv[1], kv[0]))
+            return point, "where the other paths to its first moves come from: the program suggests it"
+        if home is not None:
+            return home, ("the HOME of $config.dat, where a program started by the operator or a BCO run "
+                          "begins")
+        if (end := _single_end(tree, name)) is not None:
+            return end, "where it ends: a program run in a cycle starts where the last cycle left the robot"
+        return None
+
+    return suggest
+
+
 def _single_end(tree, name: str) -> str | None:
     """The one named point every routine called ``name`` of the tree ends at (None: several,
     a literal, or not known)."""
@@ -183,13 +213,8 @@ def _blockers(paths, config_path, programs, checks, hints_path, indexes) -> dict
     with start, end and speed known) of each input root."""
     cache: dict = {}
 
-    def state(files, program, m, end_known, end_reason, desc, config) -> MoveState:
-        tree = program.tree
-        home = next((h for h in ("XHOME", "HOME") if tree is not None and h in tree.config_names), None)
-        def ends(name, tree=tree):
-            return _single_end(tree, name)
-
-        causes = [describe(c, home, ends) for c in (m.start.causes if not m.start.known else ())]
+    def state(files, program, m, end_known, end_reason, desc, config, suggest) -> MoveState:
+        causes = [describe(c, suggest) for c in (m.start.causes if not m.start.known else ())]
         if not m.start.known and not m.start.causes:
             causes.append((("start", m.start.reason.split(":")[0]), m.start.reason, None))
         if m.start.known:
@@ -203,7 +228,7 @@ def _blockers(paths, config_path, programs, checks, hints_path, indexes) -> dict
             if cache[key]:
                 causes.append((("start in joint space", cache[key]), cache[key], None))
         if speed_unknown(m) is not None:
-            causes += [describe(c, home, ends) for c in m.speed.causes] or [(("speed", m.speed.reason),
+            causes += [describe(c, suggest) for c in m.speed.causes] or [(("speed", m.speed.reason),
                                                                         m.speed.reason, None)]
         if not end_known:
             causes.append((("end", end_reason), end_reason, None))
@@ -217,8 +242,10 @@ def _blockers(paths, config_path, programs, checks, hints_path, indexes) -> dict
         base = Path(path).read_text(encoding="utf-8") if path else ""
 
         def run(text, root=root, mine=mine, name=str(path or Path(root) / "krlopt.toml")):
-            build_tree([root], config_path, programs, parse_hints(text, name) if text.strip() else Hints())
-            return [state(*c) for c in mine]
+            hints = parse_hints(text, name) if text.strip() else Hints()
+            tree = build_tree([root], config_path, programs, hints)
+            suggest = _start_proposals(tree, [c[2] for c in mine])
+            return [state(*c, suggest) for c in mine]
 
         ranked, before = rank(run, base)
         resolvable += before

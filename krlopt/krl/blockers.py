@@ -58,10 +58,10 @@ def _speed_routine(cause: Cause) -> str | None:
     return name
 
 
-def describe(cause: Cause, home: str | None, ends: Callable[[str], str | None] = lambda name: None
+def describe(cause: Cause, suggest: Callable[[str], tuple[str, str] | None] = lambda name: None
              ) -> tuple[tuple, str, str | None]:
-    """(key, text, hint) of one cause on a move's paths; ``home``: the HOME point of
-    $config.dat, ``ends(routine)``: the one point a routine ends at (None: none or several)."""
+    """(key, text, hint) of one cause on a move's paths; ``suggest(routine)``: the point a
+    [[start]] hint proposes for it and why (None: the program suggests none)."""
     root = cause.root()
     k = root.kind
     if k in (Kind.NO_SOURCE, Kind.NO_SOURCE_FUNCTION):
@@ -86,17 +86,12 @@ def describe(cause: Cause, home: str | None, ends: Callable[[str], str | None] =
         return ((k.value, root.subject.upper()), f"an interrupt handler RESUMEs: {root.text()}", None)
     if k is Kind.ENTRY:
         name = root.subject
-        if home is not None:
-            return ((k.value, name.upper()),
-                    f"where {name}() is entered: no call in the tree says (proposed: {home}, the HOME of "
-                    "$config.dat, where a program started by the operator or a BCO run begins)",
-                    _toml("start", routine=name, point=home))
-        if (end := ends(name)) is not None:
-            return ((k.value, name.upper()),
-                    f"where {name}() is entered: no call in the tree says (proposed: {end}, where it ends: "
-                    "a program run in a cycle starts where the last cycle left the robot)",
-                    _toml("start", routine=name, point=end))
-        return ((k.value, name.upper()), f"where {name}() is entered: no call in the tree says", None)
+        text = f"where {name}() is entered: no call in the tree says"
+        if (proposal := suggest(name)) is None:
+            return ((k.value, name.upper()), text, None)
+        point, why = proposal
+        return ((k.value, name.upper()), f"{text} (proposed: {point}, {why})",
+                _toml("start", routine=name, point=point))
     if k is Kind.SPEED_COMPUTED:
         routine = _speed_routine(cause)
         text = f"the speed is computed on the controller ({root.subject}"

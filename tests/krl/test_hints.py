@@ -1,0 +1,132 @@
+"""The project file krlopt.toml (krlopt/krl/hints.py): its facts reach the analysis and are
+named in the reasons; every kind of bad entry is an error naming the file and line; a run
+without a project file is unchanged."""
+
+import json
+
+import pytest
+from click.testing import CliRunner
+
+from krlopt.cli import cli
+from krlopt.jointspace import vel_percent
+from krlopt.krl.flow import analyse_program
+from krlopt.krl.hints import HintsError, load_hints
+from krlopt.krl.parse import parse_program
+from krlopt.krl.tree import build_tree
+
+MAIN = ("DEF main( )\nINTERRUPT DECL 5 WHEN $IN[1] DO A10( )\nwork( )\nINTERRUPT ON 5\nPTP XP1\nPTP XP2\n"
+        "INTERRUPT OFF 5\nGripper( )\nPTP XP3\nSetVel( )\nPTP XP1\nEND\n")
+DAT = ("DEFDAT MAIN\nDECL E6AXIS XP1={A1 0,A2 -90,A3 90,A4 0,A5 0,A6 0}\n"
+       "DECL E6AXIS XP2={A1 10,A2 -80,A3 95,A4 0,A5 20,A6 0}\n"
+       "DECL E6AXIS XP3={A1 40,A2 -70,A3 100,A4 0,A5 15,A6 0}\n"
+       "DECL GLOBAL E6AXIS XHOME={A1 0,A2 -90,A3 90,A4 0,A5 0,A6 0}\nENDDAT\n")
+WORK = "DEF work( )\nPTP XHOME\nEND\n"
+GOOD = ('[[start]]\nroutine = "main"\npoint = "XHOME"\n\n'
+        '[[interrupt]]\nnumber = 5\nroutine = "A10"\nmoves = false\n\n'
+        '[[call]]\nname = "Gripper"\nmoves = false\n\n'
+        '[[speed]]\nroutine = "SetVel"\nvel_percent = 30\n')
+
+
+def _backup(tmp_path, hints: str | None = None):
+    tmp_path.mkdir(parents=True, exist_ok=True)
+    (tmp_path / "main.src").write_text(MAIN)
+    (tmp_path / "main.dat").write_text(DAT)
+    (tmp_path / "work.src").write_text(WORK)
+    if hints is not None:
+        (tmp_path / "krlopt.toml").write_text(hints)
+    return tmp_path
+
+
+def _moves(tmp_path, name="main.src"):
+    tree = build_tree([tmp_path])
+    program = parse_program(tmp_path / name)
+    analyse_program(program, tree)
+    return program, {m.line: m for m in program.motions}
+
+
+def test_without_a_project_file_the_moves_stay_unknown(tmp_path):
+    _, m = _moves(_backup(tmp_path))
+    assert not m[6].start.known and "A10()" in m[6].start.reason  # interrupt 5's handler has no source
+    assert not m[9].start.known and "Gripper()" in m[9].start.reason
+    assert not m[11].speed.known and "SetVel()" in m[11].speed.reason
+    _, w = _moves(tmp_path, "work.src")
+    assert not w[2].start.known
+
+
+def test_the_facts_lift_the_causes_and_are_named_in_the_reasons(tmp_path):
+    program, m = _moves(_backup(tmp_path, GOOD))
+    assert m[6].start.known and m[6].start.point == "XP1"  # interrupt 5 does not move: XP1 holds
+    assert m[9].start.known and m[9].start.point == "XP2"
+    assert "krlopt.toml:10: Gripper() does not move" in m[9].start.reason
+    assert vel_percent(program, m[11]) == 30.0
+    assert "krlopt.toml:14: SetVel() sets VEL 30 %" in m[11].speed.reason
+    _, w = _moves(tmp_path, "work.src")  # main starts at XHOME and calls work() before any motion
+    assert w[2].start.known and w[2].start.point == "XHOME"
+    assert "krlopt.toml:1: main starts at XHOME" in w[2].start.reason
+
+
+def test_a_call_that_ends_at_a_point(tmp_path):
+    hints = '[[call]]\nname = "Gripper"\nmoves = true\nends = "XP1"\n'
+    _, m = _moves(_backup(tmp_path, hints))
+    assert m[9].start.known and m[9].start.point == "XP1" and "Gripper() ends at XP1" in m[9].start.reason
+
+
+def test_move_entries_select_a_move_with_its_options(tmp_path):
+    hints = '[[move]]\nfile = "main.src"\nline = 9\nslack = 0.2\n'
+    _, m = _moves(_backup(tmp_path, hints))
+    assert m[9].flag is not None and m[9].flag.options["slack"] == "0.2"
+
+
+def test_scan_takes_hints_from_a_file_and_from_the_root(tmp_path):
+    root = _backup(tmp_path / "b")
+    (tmp_path / "facts.toml").write_text(GOOD)
+    facts = str(tmp_path / "facts.toml")
+    given = json.loads(CliRunner().invoke(cli, ["scan", str(root), "--all-ptp", "--format", "json",
+                                                "--no-blockers", "--hints", facts]).output)
+    (root / "krlopt.toml").write_text(GOOD)
+    found = json.loads(CliRunner().invoke(cli, ["scan", str(root), "--all-ptp", "--format", "json",
+                                                "--no-blockers"]).output)
+    for doc in (given, found):
+        rows = {m["line"]: m for p in doc["programs"] if p["name"] == "main" for m in p["motions"]}
+        assert rows[9]["start_known"] and rows[11]["speed_known"] and rows[11]["vel_percent"] == 30.0
+
+
+@pytest.mark.parametrize("text, line, words", [
+    ('[[call]]\nname = "Gripper"\nmoves = false\ncolour = "red"\n', 4, "unknown key 'colour'"),
+    ('[[calls]]\nname = "Gripper"\n', 1, "unknown entry [[calls]]"),
+    ('[[call]]\nname = "Gripper"\n', 1, "needs 'moves'"),
+    ('[[call]]\nname = "Gripper"\nmoves = "no"\n', 3, "must be true or false"),
+    ('[[speed]]\nroutine = "SetVel"\nvel_percent = 250\n', 3, "must be a number > 0"),
+    ('[[call]]\nname = "Gripper"\nmoves = false\nends = "XP1"\n', 4, "contradicts ends"),
+    ('[[call]]\nname = "Gripper"\nmoves = true\n', 3, "needs ends"),
+    ('[[start]]\nroutine = "main"\npoint = "XP1"\naxes = "{A1 0,A2 0,A3 0,A4 0,A5 0,A6 0}"\n', 1,
+     "give point or axes"),
+    ('[[start]]\nroutine = "main"\naxes = "{A1 0}"\n', 3, "must give A1 to A6"),
+    ('[[call]]\nname = "Gripper"\nmoves = false\n\n[[call]]\nname = "Gripper"\nmoves = true\nends = "XP1"\n',
+     5, "contradicts the entry at line 1"),
+    ('[[call]\nname = 1\n', 1, "not valid TOML"),
+    ('[[start]]\nroutine = "nowhere"\npoint = "XP1"\n', 1, "no routine of that name"),
+    ('[[start]]\nroutine = "main"\npoint = "XNOWHERE"\n', 1, "is not a point declared in the tree"),
+    ('\n[[call]]\nname = "NeverCalled"\nmoves = false\n', 2, "no routine of that name is called"),
+    ('[[interrupt]]\nnumber = 7\nmoves = false\n', 1, "no INTERRUPT DECL 7"),
+    ('[[interrupt]]\nnumber = 5\nroutine = "B20"\nmoves = false\n', 1,
+     "its handler in the tree is not B20()"),
+    ('[[move]]\nfile = "main.src"\nline = 4\n', 1, "no motion at that line"),
+    ('[[move]]\nfile = "other.src"\nline = 5\n', 1, "no .src of the tree ends with it"),
+])
+def test_bad_project_files_are_errors_naming_file_and_line(tmp_path, text, line, words):
+    root = _backup(tmp_path, text)
+    with pytest.raises(HintsError) as err:
+        build_tree([root])
+    assert str(err.value).startswith(f"{root / 'krlopt.toml'}:{line}:"), str(err.value)
+    assert words in str(err.value)
+    result = CliRunner().invoke(cli, ["scan", str(root), "--no-blockers"])
+    assert result.exit_code == 2 and f"krlopt.toml:{line}:" in result.output and words in result.output
+
+
+def test_several_problems_are_all_named(tmp_path):
+    path = tmp_path / "krlopt.toml"
+    path.write_text('[[call]]\nname = "a"\nmoves = 1\n\n[[speed]]\nroutine = "b"\nvel_percent = 0\n')
+    with pytest.raises(HintsError) as err:
+        load_hints(path)
+    assert len(err.value.problems) == 2 and [p[1] for p in err.value.problems] == [3, 7]
