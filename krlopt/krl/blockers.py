@@ -5,7 +5,10 @@ A move is resolvable when its start, its end and its speed are known. Each cause
 its root (:meth:`Cause.root`), so "after CALL a() ...: after CALL SetBaseTool() ..." and a
 direct call of SetBaseTool() are one blocker. The ranking re-runs the analysis: the first
 hint is the one lifting the cause that blocks the most moves; with it taken, the analysis runs
-again (lifting a cause can show the next one on the same paths), and so on. ``unlocks_after``
+again (lifting a cause can show the next one on the same paths), and so on. Each step takes
+the hint whose cause blocks the most moves still blocked, between equals the one completing
+the most moves (every cause on a move's paths lifted by it and the hints above; taking the
+completing one first loses the pairs of causes that block the same moves). ``unlocks_after``
 is the number of resolvable moves with this hint and all above it, as that re-run counts them.
 """
 
@@ -127,7 +130,12 @@ def rank(run: Callable[[str], list[MoveState]], base: str = "", steps: int = MAX
                       if hint is not None and key not in taken]
         if not candidates:
             break
-        n, key = max(candidates, key=lambda c: (c[0], str(c[1])))
+        blocked = [{c[0] for c in st.causes} for st in states if not st.resolvable]
+
+        def gain(key, blocked=blocked):  # the moves whose every cause this hint and those above lift
+            return sum(1 for keys in blocked if key in keys and keys <= taken | {key})
+
+        n, key = max(candidates, key=lambda c: (c[0], gain(c[1]), str(c[1])))
         _, cause, hint = counted[key]
         taken.add(key)
         tried = text + ("\n" if text and not text.endswith("\n") else "") + ("\n" if text else "") + hint

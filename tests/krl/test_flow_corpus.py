@@ -76,3 +76,26 @@ def test_hand_checked_known_starts(corpus_scan, where, start, line):
 def test_hand_checked_unknown_starts(corpus_scan, where, why):
     m = corpus_scan[where]
     assert not m["start_known"] and why in m["reason"]
+
+
+def test_top_five_hints_give_most_moves_a_known_start(corpus_dir, tmp_path):
+    """#26 done-when on the corpus' largest backup (khrzysio__KRC4_test, one robot cell): the
+    top five hints scan proposes, written unchanged into a file and given with --hints, give a
+    known start to >= 80 % of the PTP moves whose end is known (34 of 54 without them)."""
+    backup = corpus_dir / "khrzysio__KRC4_test"
+    doc = scan_paths([backup], all_ptp=True, blockers=True)
+    hints = [b["hint"] for b in doc["blockers"] if b["hint"]][:5]
+    assert [b["unlocks_after"] for b in doc["blockers"][:3]] == sorted(
+        b["unlocks_after"] for b in doc["blockers"][:3])  # taken together, hints never lose a move
+    (tmp_path / "krlopt.toml").write_text("\n".join(hints))
+    after = scan_paths([backup], all_ptp=True, hints_path=tmp_path / "krlopt.toml")
+
+    def figures(d):
+        moves = [m for p in d["programs"] for m in p["motions"]
+                 if m["kind"] in ("PTP", "SPTP") and m["end_known"]]
+        return len(moves), sum(m["start_known"] for m in moves)
+
+    assert figures(doc) == (54, 34)
+    total, known = figures(after)
+    print(f"\nknown starts with the top five hints: {known} of {total}")
+    assert total == 54 and known >= 0.8 * total
