@@ -510,7 +510,7 @@ class Engine:
         k = node.kind
         if k == "motion":
             pos, _ = self.target(mod, s.motion, state)
-            if s.motion.vel_percent and s.motion.kind in ("PTP", "SPTP", "PTP_REL", "SPTP_REL"):
+            if s.motion.vel_percent and s.motion.kind in ("PTP", "PTP_REL"):  # SPTP ... WITH: this move only
                 axes = tuple((i, float(s.motion.vel_percent)) for i in range(1, 7))  # its inline form's BAS
                 state = replace(state, speeds=frozenset({speed(axes, s.line, f"set at line {s.line}")}))
             return state if pos is None else replace(state, positions=frozenset({pos}))
