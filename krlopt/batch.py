@@ -16,6 +16,7 @@ from .backup.identify import attach_robots
 from .errors import KrlError, OutputError, where
 from .execute import run_jobs
 from .krl.discover import ProgramFiles, discover_all, find_config
+from .krl.hints import load_hints
 from .krl.tree import trees_by_src
 from .pipeline import ProgramJob, Settings
 from .report.moves import ranked, report_csv, summary_of
@@ -79,11 +80,14 @@ def collect_inputs(paths: list[Path], warnings: list[str]) -> list[InputFile]:
     return sorted(files, key=lambda f: f.rel)
 
 
-def program_jobs(files: list[InputFile], roots: list[Path], config: Path | None) -> list[ProgramJob]:
-    """One job per program with a .src or .sub (a .dat alone holds data only and is copied)."""
+def program_jobs(files: list[InputFile], roots: list[Path], config: Path | None,
+                 hints_path=None) -> list[ProgramJob]:
+    """One job per program with a .src or .sub (a .dat alone holds data only and is copied);
+    ``hints_path``: the project file (default: each root's krlopt.toml)."""
     rel = {f.path: f.rel for f in files}
     programs = {id(f.program): f.program for f in files if f.program is not None}
-    trees = trees_by_src(roots, config)  # one index per input root: points and routines across files
+    hints = load_hints(hints_path) if hints_path else None
+    trees = trees_by_src(roots, config, hints=hints)  # one index per input root: points, routines, facts
     workspaces = _workspaces_by_root(files, programs.values())
     jobs = []
     for program in sorted(programs.values(), key=lambda p: rel[p.src or p.dat]):
@@ -234,7 +238,7 @@ def _run_batch(paths, outdir, settings: Settings, config=None, n_jobs=None, sche
         raise OutputError(f"output folder {outdir} holds an input file; choose another -o")
     if not files:
         raise KrlError("no files found in " + ", ".join(map(str, paths)) + " (empty folder?)")
-    jobs = program_jobs(files, paths, Path(config) if config else None)
+    jobs = program_jobs(files, paths, Path(config) if config else None, settings.hints)
     attach_robots(jobs, paths, settings.robot, batch.warnings)  # the robot each backup tree names
     if not jobs:  # nothing krlopt can do (cli.md: exit 2), and nothing is written
         raise KrlError("no KRL programs (.src/.sub) found in " + ", ".join(map(str, paths)))

@@ -76,6 +76,7 @@ class Settings:
     time_tolerance: float = 0.02  # share of the duration the rewritten move may take longer
     slack_s: float = 0.0  # seconds more a move may take (--slack; ;@krlopt slack= overrides)
     cell: str | None = None  # cell.toml with obstacles and clearance
+    hints: str | None = None  # --hints: the project file (default: krlopt.toml at each input root)
     soft_limit_margin_deg: float = 0.0  # kept inside a backup's $SOFTN_END/$SOFTP_END [deg]
 
 

@@ -44,12 +44,14 @@ from ._common import dynamics_options, finite, json_dumps, motion_options
               help="The robot cell: obstacles, workspaces, clearance_mm (README, \"The cell\").")
 @click.option("--report", "report_path", type=click.Path(path_type=Path), default=None,
               help="Write the per-move potential CSV here.")
+@click.option("--hints", "hints_path", type=click.Path(exists=True, dir_okay=False), default=None,
+              help="Project file with facts the code cannot show [default: krlopt.toml at the input root].")
 @click.option("--dry-run", is_flag=True, help="Compute and report, write no programs.")
 @click.option("--format", "fmt", type=click.Choice(["table", "json"]), default="table", show_default=True)
 @click.option("--progress/--no-progress", default=True, help="Progress bar on stderr for long batches.")
 def command(paths, outdir, all_ptp, robot, inertia, model, energy_model, motion, time_tolerance, slack_s,
             config_path, no_compensation, no_friction, max_deviation, adjust, soft_limit_margin, update,
-            n_jobs, scheduler, cell_path, report_path, dry_run, fmt, progress) -> None:
+            n_jobs, scheduler, cell_path, report_path, hints_path, dry_run, fmt, progress) -> None:
     """Insert an optimised via point before every flagged PTP move (or every PTP with --all-ptp).
 
     PATH may be program files or whole controller backup trees. The output folder mirrors the
@@ -75,7 +77,7 @@ def command(paths, outdir, all_ptp, robot, inertia, model, energy_model, motion,
                         max_deviation_mm=max_deviation,
                         adjust=adjust, cell=None if cell_path is None else str(cell_path),
                         soft_limit_margin_deg=soft_limit_margin, motion=motion,
-                        time_tolerance=time_tolerance, slack_s=slack_s)
+                        time_tolerance=time_tolerance, slack_s=slack_s, hints=hints_path)
     batch = run_batch(list(paths), outdir, settings, config=config_path, n_jobs=n_jobs,
                       scheduler=scheduler, report_path=report_path, progress=progress)
     if fmt == "json":

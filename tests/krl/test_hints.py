@@ -130,3 +130,21 @@ def test_several_problems_are_all_named(tmp_path):
     with pytest.raises(HintsError) as err:
         load_hints(path)
     assert len(err.value.problems) == 2 and [p[1] for p in err.value.problems] == [3, 7]
+
+
+def test_optimize_takes_the_facts_from_hints_and_from_the_root(tmp_path):
+    root = tmp_path / "b"
+    root.mkdir()
+    (root / "prog.src").write_text("DEF prog( )\nPTP XP1\nPTP XP2\nEND\n")
+    (root / "prog.dat").write_text(DAT.replace("DEFDAT MAIN", "DEFDAT PROG"))
+    (tmp_path / "facts.toml").write_text('[[start]]\nroutine = "prog"\npoint = "XP3"\n')
+
+    def first(*extra):
+        out = CliRunner().invoke(cli, ["optimize", str(root), "--all-ptp", "--dry-run", "--format", "json",
+                                       "--no-progress", *extra])
+        return next(m for m in json.loads(out.output)["moves"] if m["line"] == 2)
+
+    assert first()["reason"].startswith("start not known (first motion of routine prog)")
+    assert not first("--hints", str(tmp_path / "facts.toml"))["reason"].startswith("start not known")
+    (root / "krlopt.toml").write_text('[[start]]\nroutine = "prog"\npoint = "XP3"\n')
+    assert not first()["reason"].startswith("start not known")
