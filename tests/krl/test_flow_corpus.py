@@ -29,13 +29,19 @@ def test_every_unknown_start_says_why_and_no_known_start_has_rivals(corpus_scan)
 
 
 def test_corpus_figures(corpus_scan):
+    """The exact figures: a change in either direction is a change of the analysis to explain
+    (59 resolving and 24 known before the flow analysis; 84 with XHOME from $config.dat and
+    TOOL_DATA found in flattened backups; 37 known with calls, interrupts and the tree)."""
+    motions = list(corpus_scan.values())
     moves = _ptp_resolving(corpus_scan)
     known = [m for m in moves if m["start_known"]]
     dead = [m for m in moves if "no path from the start" in m["reason"]]
     print(f"\nPTP moves whose target resolves: {len(moves)}, start known: {len(known)}, "
           f"dead code: {len(dead)}")
-    assert len(moves) >= 80  # 59 before: XHOME from $config.dat, TOOL_DATA found in flattened backups
-    assert len(known) >= 37  # 24 before the flow analysis
+    assert len(motions) == 262
+    assert sum(m["kind"] in ("PTP", "SPTP") for m in motions) == 148
+    assert sum(m["start_known"] for m in motions) == 42
+    assert (len(moves), len(known), len(dead)) == (84, 37, 1)
 
 
 @pytest.mark.parametrize("where, start, line", [
@@ -70,3 +76,26 @@ def test_hand_checked_known_starts(corpus_scan, where, start, line):
 def test_hand_checked_unknown_starts(corpus_scan, where, why):
     m = corpus_scan[where]
     assert not m["start_known"] and why in m["reason"]
+
+
+def test_top_five_hints_give_most_moves_a_known_start(corpus_dir, tmp_path):
+    """#26 done-when on the corpus' largest backup (khrzysio__KRC4_test, one robot cell): the
+    top five hints scan proposes, written unchanged into a file and given with --hints, give a
+    known start to >= 80 % of the PTP moves whose end is known (34 of 54 without them)."""
+    backup = corpus_dir / "khrzysio__KRC4_test"
+    doc = scan_paths([backup], all_ptp=True, blockers=True)
+    hints = [b["hint"] for b in doc["blockers"] if b["hint"]][:5]
+    assert [b["unlocks_after"] for b in doc["blockers"][:3]] == sorted(
+        b["unlocks_after"] for b in doc["blockers"][:3])  # taken together, hints never lose a move
+    (tmp_path / "krlopt.toml").write_text("\n".join(hints))
+    after = scan_paths([backup], all_ptp=True, hints_path=tmp_path / "krlopt.toml")
+
+    def figures(d):
+        moves = [m for p in d["programs"] for m in p["motions"]
+                 if m["kind"] in ("PTP", "SPTP") and m["end_known"]]
+        return len(moves), sum(m["start_known"] for m in moves)
+
+    assert figures(doc) == (54, 34)
+    total, known = figures(after)
+    print(f"\nknown starts with the top five hints: {known} of {total}")
+    assert total == 54 and known >= 0.8 * total
