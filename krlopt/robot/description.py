@@ -30,9 +30,8 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import RobotError
-from ..resources import robot_dir
+from .paths import DEFAULT_ROBOT, resolve_robot_path  # noqa: F401  (resolve_robot_path: public here too)
 
-DEFAULT_ROBOT = "kr210-r2700-2"
 # The URDF frame that is KUKA's $FLANGE (z out of the flange) unless a side file names another:
 # ROS-Industrial's `tool0` ("corresponds to the $FLANGE coordinate system in KUKA KRC controllers");
 # its `flange` frame has x out of the flange (robots/README.md).
@@ -171,22 +170,6 @@ def _inertial_set(name: str, table: dict, path: Path) -> InertialSet:
         inertia_kgm2=_vec(table, "inertia_kgm2", path).reshape(6, 6),
         pose_deg=None if pose is None else np.asarray(pose, dtype=float),
     )
-
-
-def resolve_robot_path(name_or_path: str | Path | None) -> Path:
-    """A built-in robot name (``kr210-r2700-2``) or a path to a TOML description."""
-    if name_or_path is None:
-        name_or_path = DEFAULT_ROBOT
-    candidate = Path(name_or_path)
-    if candidate.suffix.lower() == ".toml" or candidate.exists():
-        if not candidate.is_file():
-            raise RobotError(f"{candidate}: robot description not found")
-        return candidate
-    builtin = robot_dir() / f"{name_or_path}.toml"
-    if builtin.is_file():
-        return builtin
-    known = ", ".join(sorted(p.stem for p in robot_dir().glob("*.toml")))
-    raise RobotError(f"unknown robot {str(name_or_path)!r} (built in: {known}; or give a .toml file)")
 
 
 def _dh_fields(kin: dict, mapping: dict, path: Path) -> dict:

@@ -16,6 +16,7 @@ import tomllib
 from pathlib import Path
 
 from ..errors import RobotError
+from .paths import resolve_robot_path
 
 
 def is_overlay(data: dict) -> bool:
@@ -35,8 +36,6 @@ def _merged(base: dict, top: dict) -> dict:
 
 def base_path(data: dict, path: Path) -> Path:
     """The base description's file of an overlay at ``path``."""
-    from .description import resolve_robot_path
-
     base = data["overlay"].get("base")
     if not isinstance(base, str) or not base:
         raise RobotError(f"{path}: [overlay] base must name a robot description (a built-in name or a .toml)")
