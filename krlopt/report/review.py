@@ -429,11 +429,11 @@ def collect_review(orig: Path | str, out: Path | str, settings, tradeoff=DEFAULT
     run. Each move also gets its time-energy tradeoff at the slacks ``tradeoff`` [s] (none when
     empty). Raises :class:`~krlopt.errors.OutputError` when a folder does not exist.
     """
+    from ..backup.identify import attach_robots, description_for
     from ..batch import collect_inputs, program_jobs
     from ..cell import run_cell
     from ..motion.models import effective_motion
     from ..pipeline import process_program
-    from ..robot.description import load_robot
     from ..robot.dynamics import build_dynamics
     from .tcp_views import tcp_paths
 
@@ -446,6 +446,7 @@ def collect_review(orig: Path | str, out: Path | str, settings, tradeoff=DEFAULT
     warnings: list[str] = []
     jobs = [j for j in program_jobs(collect_inputs([out], warnings), [out], None)
             if {j.src_rel, j.dat_rel} & changed]
+    attach_robots(jobs, [out], settings.robot, warnings)  # the robot each backup tree names, as optimize
     dry = replace(settings, dry_run=True, update=False, written_only=True)
     data = ReviewData(moves=[], diffs=diffs, meta={"original": str(orig), "output": str(out),
                                                    "energy model": settings.energy_model,
@@ -461,6 +462,7 @@ def collect_review(orig: Path | str, out: Path | str, settings, tradeoff=DEFAULT
         count = len(cell.workspaces) + len(cell.axis_workspaces)
         data.meta["cell"] = (f"{settings.cell or 'no --cell'} (clearance {cell.clearance_mm:g} mm"
                              + (f", {count} workspace(s) incl. the backup's KUKA ones)" if count else ")"))
+    robots: set[str] = set()  # the descriptions the moves were simulated with
     for job in jobs:
         outcome = process_program(job, dry)
         data.failed.extend(_relative(f.error, out) for f in outcome.files if f.error)
@@ -470,7 +472,8 @@ def collect_review(orig: Path | str, out: Path | str, settings, tradeoff=DEFAULT
             if not (record.via_name and record.via and record.start and record.end and record.duration_s):
                 data.other_moves.append(record)
                 continue
-            desc = load_robot(settings.robot)
+            desc, _ = description_for(job.tree_robot, settings.robot, settings.soft_limit_margin_deg)
+            robots.add(record.robot or desc.name)
             ctx = contexts.get(record.line, _Context())
             dyn = build_dynamics(desc, inertia=settings.inertia, payload=ctx.load,
                                  compensation=settings.compensation, model=settings.model,
@@ -481,5 +484,7 @@ def collect_review(orig: Path | str, out: Path | str, settings, tradeoff=DEFAULT
                 move.tradeoff = move_tradeoff(dyn, record, ctx, settings, tradeoff)
             move.tcp = tcp_paths(dyn.desc, before, after, cell)
             data.moves.append(move)
+    if robots:
+        data.meta["robot"] = "; ".join(sorted(robots))
     data.meta["warnings"] = "; ".join(warnings) if warnings else ""
     return data
