@@ -368,26 +368,45 @@ class _Context:
     via_approx: object = None  # how that via motion blends, as written (None: krlopt's default)
 
 
-def _program_contexts(job) -> dict[int, _Context]:
+def _program_contexts(job) -> tuple[dict[int, _Context] | None, list[dict]]:
     """VEL %, tool and load of each motion of a program by line, as the pipeline sees them
-    (parsed once per program; a line that is missing gets the defaults)."""
+    (parsed once per program), and the errors that made them incomplete.
+
+    A program that does not parse gives ``None`` (its moves cannot be re-simulated as the
+    controller runs them); a ``$config.dat`` that does not parse gives the contexts without
+    tools and loads, as the pipeline then used them, and its error. Errors are
+    ``{"file", "line", "column", "message"}`` records.
+    """
     from ..emit import existing_via
+    from ..errors import error_record
     from ..jointspace import motion_context, written_timing
     from ..krl import load_config, parse_program
 
     try:
         program = parse_program(job.src, job.dat)
-        config = load_config(job.config) if job.config else None
-        contexts = {}
-        for motion in program.motions:
-            ctx = motion_context(program, motion, config)
-            vel, acc, approx = written_timing(program, motion)
-            via_vel, via_acc, via_approx = written_timing(program, existing_via(program, motion))
-            contexts[motion.line] = _Context(vel, ctx.tool, ctx.load, acc, approx, (via_vel, via_acc),
-                                             via_approx)
-        return contexts
-    except KrlError:
-        return {}
+    except KrlError as exc:
+        return None, [error_record(exc, job.src)]
+    errors = []
+    config_path = job.config or (job.tree.config_for(job.src) if job.tree is not None else None)
+    try:
+        config = load_config(config_path) if config_path else None
+    except KrlError as exc:  # the pipeline goes on without it, so does the review, saying so
+        config = None
+        errors.append(error_record(exc, config_path))
+    contexts = {}
+    for motion in program.motions:
+        ctx = motion_context(program, motion, config)
+        vel, acc, approx = written_timing(program, motion)
+        via_vel, via_acc, via_approx = written_timing(program, existing_via(program, motion))
+        contexts[motion.line] = _Context(vel, ctx.tool, ctx.load, acc, approx, (via_vel, via_acc),
+                                         via_approx)
+    return contexts, errors
+
+
+def _first_line(error: dict) -> str:
+    from ..errors import where
+
+    return f"{where(error)}: {str(error.get('message', '')).splitlines()[0]}"
 
 
 def _relative(error: dict, root: Path) -> dict:
@@ -467,10 +486,16 @@ def collect_review(orig: Path | str, out: Path | str, settings, tradeoff=DEFAULT
         outcome = process_program(job, dry)
         data.failed.extend(_relative(f.error, out) for f in outcome.files if f.error)
         files = tuple(r for r in (job.src_rel, job.dat_rel) if r)
-        contexts = _program_contexts(job) if outcome.moves else {}
+        contexts, errors = _program_contexts(job) if outcome.moves else ({}, [])
+        errors = [_relative(e, out) for e in errors]
+        data.failed.extend(e for e in errors if e not in data.failed)  # one $config.dat, many programs
         for record in outcome.moves:
             if not (record.via_name and record.via and record.start and record.end and record.duration_s):
                 data.other_moves.append(record)
+                continue
+            if contexts is None:  # not re-simulated at a VEL, tool and load it does not run with
+                data.other_moves.append(replace(record, reason="not reviewed: the program does not parse ("
+                                                + _first_line(errors[0]) + ")"))
                 continue
             desc, _ = description_for(job.tree_robot, settings.robot, settings.soft_limit_margin_deg)
             robots.add(record.robot or desc.name)
@@ -480,6 +505,7 @@ def collect_review(orig: Path | str, out: Path | str, settings, tradeoff=DEFAULT
                                  friction=settings.friction)
             before, after = _simulate_both(dyn, record, ctx, settings)
             move = review_move(record, before, after, dyn.desc, files)
+            move.notes += [f"without tool and load data: {_first_line(e)}" for e in errors]
             if tradeoff:
                 move.tradeoff = move_tradeoff(dyn, record, ctx, settings, tradeoff)
             move.tcp = tcp_paths(dyn.desc, before, after, cell)
