@@ -8,7 +8,7 @@ import click
 
 from ..batch import run_batch
 from ..pipeline import Settings
-from ..report.moves import batch_document, moves_table
+from ..report.moves import batch_document, moves_table, summary_line
 from ..robot.description import load_robot
 from ._common import dynamics_options, finite, json_dumps, motion_options
 
@@ -87,13 +87,7 @@ def command(paths, outdir, all_ptp, robot, inertia, model, energy_model, motion,
             click.echo(moves_table(batch.moves))
         for error in batch.errors:
             click.echo(f"failed: {error}")
-        s = batch.summary
-        click.echo(
-            f"{s['moves']} move(s): {s['optimized']} optimized, {s['unchanged']} unchanged, "
-            f"{s['skipped']} skipped, {s['failed']} failed; saving {s['saving_j']:.1f} J "
-            f"({s['saving_pct']:.1f} %) in {s['files']} file(s)"
-            + (f", {s['files_failed']} file(s) failed" if s["files_failed"] else "")
-        )
+        click.echo(summary_line(batch.summary, dry_run))
     for error in batch.errors:
         click.echo(f"Error: {error}", err=True)
     for warning in batch.warnings:

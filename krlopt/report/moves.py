@@ -81,17 +81,58 @@ def moves_table(moves: Sequence[MoveResult]) -> str:
 
 
 def summary_of(moves: Sequence[MoveResult], files: Sequence[FileResult]) -> dict:
-    """Counts and totals for the last lines of a run."""
+    """Counts and totals for the last lines of a run.
+
+    ``saving_pct`` is the saving as a share of the optimized moves' energy before,
+    ``saving_pct_of_selected`` as a share of every simulated move's (each selected move with an
+    energy: also the unchanged ones). ``saving_existing_j`` is what via points krlopt wrote in
+    an earlier run save (moves left unchanged with their via; their rows show that saving).
+    ``files_changed`` counts the programs whose files this run changes (written, or in a dry run
+    to be written); ``files`` the programs read.
+    """
     by_status = {s: sum(1 for m in moves if m.status == s) for s in ("optimized", "unchanged",
                                                                       "skipped", "failed")}
     saving = sum(m.saving_j or 0.0 for m in moves if m.status == "optimized")
     before = sum(m.energy_initial_j or 0.0 for m in moves if m.status == "optimized")
+    simulated = [m for m in moves
+                 if m.energy_initial_j is not None and m.status in ("optimized", "unchanged")]
+    before_all = sum(m.energy_initial_j for m in simulated)
+    existing = [m for m in moves if _has_earlier_via(m)]
     return {
         "moves": len(moves),
         **by_status,
         "files": len(files),
         "files_failed": sum(1 for f in files if f.status == "failed"),
         "files_written": sum(1 for f in files if f.status == "written"),
+        "files_changed": sum(1 for f in files if f.status in ("written", "dry-run")),
         "saving_j": round(saving, 3),
         "saving_pct": round(100 * saving / before, 3) if before else 0.0,
+        "energy_optimized_moves_j": round(before, 3),
+        "simulated_moves": len(simulated),
+        "energy_simulated_moves_j": round(before_all, 3),
+        "saving_pct_of_selected": round(100 * saving / before_all, 3) if before_all else 0.0,
+        "existing_vias": len(existing),
+        "saving_existing_j": round(sum(m.saving_j or 0.0 for m in existing), 3),
     }
+
+
+def _has_earlier_via(move: MoveResult) -> bool:
+    """A move left unchanged because krlopt gave it a via point in an earlier run."""
+    return move.status == "unchanged" and bool(move.via_name)
+
+
+def summary_line(s: dict, dry_run: bool = False) -> str:
+    """The last line of ``optimize``: counts, the saving with both shares (labelled), the files."""
+    text = (f"{s['moves']} move(s): {s['optimized']} optimized, {s['unchanged']} unchanged, "
+            f"{s['skipped']} skipped, {s['failed']} failed; saving {s['saving_j']:.1f} J")
+    if s["optimized"]:
+        text += (f" = {s['saving_pct']:.1f} % of the optimized moves' energy "
+                 f"({s['energy_optimized_moves_j']:.1f} J), {s['saving_pct_of_selected']:.1f} % of all "
+                 f"{s['simulated_moves']} simulated moves' energy ({s['energy_simulated_moves_j']:.1f} J)")
+    if s.get("existing_vias"):
+        text += (f"; {s['existing_vias']} via point(s) krlopt wrote before save "
+                 f"{s['saving_existing_j']:.1f} J (kept)")
+    text += f"; {s['files_changed']} file(s) {'to change' if dry_run else 'changed'} of {s['files']} read"
+    if s["files_failed"]:
+        text += f", {s['files_failed']} file(s) failed"
+    return text

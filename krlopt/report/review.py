@@ -90,6 +90,7 @@ class ReviewMove:
     duration_after_s: float | None = None
     tradeoff: list = field(default_factory=list)  # TradeoffPoint per time budget (best energy)
     tcp: object = None  # krlopt.report.tcp_views.TcpPaths: the TCP paths and the cell, for the views
+    output_line: int | None = None  # the move's line in the output file (``line`` is the input's)
 
     @property
     def time_change_s(self) -> float | None:
@@ -441,6 +442,27 @@ def _simulate_both(dyn, record: MoveResult, ctx: _Context, settings):
     return before, after
 
 
+def input_lines(orig_file: Path, out_file: Path) -> dict[int, int]:
+    """Output line -> input line (1-based) of the lines krlopt kept: the lines of the output
+    file that the diff leaves unchanged (a via point inserts lines, so the move below moves down)."""
+    import difflib
+
+    from .diff import _lines
+
+    if not orig_file.is_file() or not out_file.is_file():
+        return {}
+    a, b = _lines(orig_file.read_bytes()), _lines(out_file.read_bytes())
+    mapping = {}
+    for block in difflib.SequenceMatcher(None, a, b, autojunk=False).get_matching_blocks():
+        mapping.update({block.b + k + 1: block.a + k + 1 for k in range(block.size)})
+    return mapping
+
+
+def _at_input_line(record: MoveResult, lines: dict[int, int]) -> MoveResult:
+    """The record with the move's line in the input file (the pipeline ran on the output)."""
+    return replace(record, line=lines.get(record.line, record.line))
+
+
 def collect_review(orig: Path | str, out: Path | str, settings, tradeoff=DEFAULT_TRADEOFF_S) -> ReviewData:
     """Recognise krlopt's via points in the changed programs of ``out`` and simulate them.
 
@@ -486,16 +508,17 @@ def collect_review(orig: Path | str, out: Path | str, settings, tradeoff=DEFAULT
         outcome = process_program(job, dry)
         data.failed.extend(_relative(f.error, out) for f in outcome.files if f.error)
         files = tuple(r for r in (job.src_rel, job.dat_rel) if r)
+        lines = input_lines(orig / job.src_rel, out / job.src_rel) if outcome.moves else {}
         contexts, errors = _program_contexts(job) if outcome.moves else ({}, [])
         errors = [_relative(e, out) for e in errors]
         data.failed.extend(e for e in errors if e not in data.failed)  # one $config.dat, many programs
         for record in outcome.moves:
             if not (record.via_name and record.via and record.start and record.end and record.duration_s):
-                data.other_moves.append(record)
+                data.other_moves.append(_at_input_line(record, lines))
                 continue
             if contexts is None:  # not re-simulated at a VEL, tool and load it does not run with
-                data.other_moves.append(replace(record, reason="not reviewed: the program does not parse ("
-                                                + _first_line(errors[0]) + ")"))
+                why = f"not reviewed: the program does not parse ({_first_line(errors[0])})"
+                data.other_moves.append(replace(_at_input_line(record, lines), reason=why))
                 continue
             desc, _ = description_for(job.tree_robot, settings.robot, settings.soft_limit_margin_deg)
             robots.add(record.robot or desc.name)
@@ -504,7 +527,8 @@ def collect_review(orig: Path | str, out: Path | str, settings, tradeoff=DEFAULT
                                  compensation=settings.compensation, model=settings.model,
                                  friction=settings.friction)
             before, after = _simulate_both(dyn, record, ctx, settings)
-            move = review_move(record, before, after, dyn.desc, files)
+            move = review_move(_at_input_line(record, lines), before, after, dyn.desc, files)
+            move.output_line = record.line
             move.notes += [f"without tool and load data: {_first_line(e)}" for e in errors]
             if tradeoff:
                 move.tradeoff = move_tradeoff(dyn, record, ctx, settings, tradeoff)
