@@ -20,6 +20,7 @@ import shutil
 import tempfile
 import time
 import zipfile
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
 
@@ -92,6 +93,24 @@ def _unpack(archive: Path, dest: Path) -> None:
                 raise KrlError(f"{archive}/{info.filename}: cannot read the entry ({exc})") from None
             stamp = time.mktime(info.date_time + (0, 0, -1))
             os.utime(target, (stamp, stamp))
+
+
+@contextmanager
+def opened_tree(path):
+    """``path`` as a folder to read: a folder (or a file) as it is, an archive unpacked into a
+    private temporary folder that is removed afterwards (for ``diff`` and ``review``)."""
+    path = Path(path)
+    if not is_archive(path):
+        yield path
+        return
+    tmp = Path(tempfile.mkdtemp(prefix="krlopt-archives-"))
+    try:
+        dest = tmp / path.stem
+        dest.mkdir()
+        _unpack(path, dest)
+        yield dest
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
 
 
 def stage_inputs(paths) -> Staged:

@@ -18,10 +18,18 @@ from ..report.diff import tree_diff
 def command(orig: Path, out: Path, context: int, stat: bool) -> None:
     """Unified diff of every changed file between ORIG and OUT (exit 0 also when they differ).
 
+    ORIG and OUT are folders, files or controller archives (.zip, .wvs: their entries).
+
     Lines are compared without their line ends, so a CRLF program diffs as cleanly as an LF
     one; a file krlopt changed only by added lines shows only '+' lines.
     """
-    diffs = tree_diff(orig, out, context)
+    from contextlib import ExitStack
+
+    from ..backup.archive import opened_tree
+
+    with ExitStack() as stack:  # an archive (.zip, .wvs) is read as the folder it holds
+        a, b = (stack.enter_context(opened_tree(p)) for p in (orig, out))
+        diffs = tree_diff(a, b, context)
     for d in diffs:
         if stat:
             click.echo(f"{d.status:8} {d.path}  +{d.added_lines} -{d.removed_lines}")

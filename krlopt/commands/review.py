@@ -31,16 +31,18 @@ def command(orig: Path, out: Path, page: Path, robot, inertia, model, energy_mod
     deviation), plots (axis angles, speeds against their limits, power), the TCP path before
     and after in top, front, side and 3D views (with --cell: the obstacles and the clearance)
     and the diff of its files; then changes without a recognised via point and failures. The
-    page has no remote assets (inline CSS and SVG), so it opens on an offline PC. Exit 2 when there is nothing
-    to review or a folder does not exist.
+    page has no remote assets (inline CSS and SVG), so it opens on an offline PC. ORIG and OUT
+    may be controller archives (.zip, .wvs), read as the folders they hold. Exit 2 when there
+    is nothing to review or a folder does not exist.
     """
     from .. import __version__
+    from ..backup.archive import is_archive
     from ..emit.write import write_atomic
-    from ..report.review import collect_review, render_review, totals
+    from ..report.review import render_review, totals
 
     for root, name in ((orig, "ORIGDIR"), (out, "OUTDIR")):
-        if not root.is_dir():
-            raise click.UsageError(f"{name} {root}: no such folder")
+        if not root.is_dir() and not is_archive(root):
+            raise click.UsageError(f"{name} {root}: no such folder or archive")
         if page.resolve().is_relative_to(root.resolve()):
             raise click.UsageError(f"-o {page} is inside {name} {root}: write the page outside both "
                                    "folders (it would change the programs under review)")
@@ -54,7 +56,7 @@ def command(orig: Path, out: Path, page: Path, robot, inertia, model, energy_mod
                         compensation=not no_compensation, friction=not no_friction,
                         cell=None if cell_path is None else str(cell_path), motion=motion,
                         time_tolerance=time_tolerance, slack_s=slack_s)
-    data = collect_review(orig, out, settings, tradeoff=slacks)
+    data = _collect(orig, out, settings, slacks)
     if not data.moves and not data.diffs and not data.failed:
         raise click.UsageError(f"nothing to review: {out} has no changes against {orig}")
     data.meta["version"] = __version__
@@ -69,3 +71,23 @@ def command(orig: Path, out: Path, page: Path, robot, inertia, model, energy_mod
         click.echo(f"Error: {where(error)}: {error.get('message')}", err=True)
     if data.failed:
         raise click.exceptions.Exit(1)
+
+
+def _collect(orig: Path, out: Path, settings, slacks):
+    """:func:`collect_review` on two folders or archives (read as the folders they hold); the
+    page names the archives, never the temporary folders they were unpacked into."""
+    from contextlib import ExitStack
+
+    from ..backup.archive import opened_tree
+    from ..report.review import collect_review
+
+    with ExitStack() as stack:
+        orig_dir, out_dir = (stack.enter_context(opened_tree(p)) for p in (orig, out))
+        data = collect_review(orig_dir, out_dir, settings, tradeoff=slacks)
+    named = {str(orig_dir): str(orig), str(out_dir): str(out)}
+    for key, value in data.meta.items():
+        if isinstance(value, str):
+            for tmp, shown in named.items():
+                value = value.replace(tmp, shown)
+            data.meta[key] = value
+    return data
