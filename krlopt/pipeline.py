@@ -39,7 +39,7 @@ from .results import FileResult, MoveResult
 from .robot.dynamics import build_dynamics
 from .robot.payload import DefaultLoadWarning
 from .safety import as_written, check_written, unsafe_result
-from .selection import selected_motions
+from .selection import SKIP_REASON, selected_motions, skipped_by_flag
 
 SAVING_THRESHOLD_J = 0.5  # below this a via point is not worth writing
 AXES = tuple(f"a{i}" for i in range(1, 7))
@@ -371,9 +371,17 @@ def _process_program(job: ProgramJob, settings: Settings) -> ProgramOutcome:
     else:
         config_error = None
     to_write = []
-    for motion in selected_motions(program, settings.all_ptp, settings.written_only):
+    skipped = {id(m) for m in skipped_by_flag(program)} if not settings.written_only else set()
+    chosen = {id(m) for m in selected_motions(program, settings.all_ptp, settings.written_only)}
+    for motion in [m for m in program.motions if id(m) in chosen or id(m) in skipped]:
         record = _move_record(program, job, motion, settings)
         outcome.moves.append(record)
+        if id(motion) in skipped:
+            record.reason = SKIP_REASON
+            continue
+        if motion.flag is not None and motion.flag.error is not None:  # this move fails, the others go on
+            record.status, record.reason = "failed", str(motion.flag.error).splitlines()[0]
+            continue
         robot_skip = getattr(job.tree_robot, "skip_reason", None)  # a robot krlopt has no data of
         if robot_skip:
             record.status, record.reason, record.robot = "skipped", robot_skip, job.tree_robot.label

@@ -5,6 +5,14 @@ from __future__ import annotations
 from .emit import existing_via, is_via
 from .krl.model import Motion, Program
 
+SKIP_REASON = "flagged ;@krlopt skip: left as it is"
+
+
+def skipped_by_flag(program: Program) -> list[Motion]:
+    """The motions a ``;@krlopt skip`` flag leaves alone (listed as skipped, never worked on)."""
+    return [m for m in program.motions if not is_via(m) and m.flag is not None and m.flag.error is None
+            and m.flag.options.get("skip") == "true"]
+
 
 def selected_motions(program: Program, all_ptp: bool, written_only: bool = False) -> list[Motion]:
     """The motions to work on: flagged ones (not ``skip``), with ``all_ptp`` every PTP as well,

@@ -85,8 +85,6 @@ def command(paths, outdir, all_ptp, robot, inertia, model, energy_model, motion,
     else:
         if batch.moves:
             click.echo(moves_table(batch.moves))
-        for error in batch.errors:
-            click.echo(f"failed: {error}")
         click.echo(summary_line(batch.summary, dry_run))
     for error in batch.errors:
         click.echo(f"Error: {error}", err=True)

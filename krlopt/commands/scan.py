@@ -131,6 +131,8 @@ def scan_paths(paths, all_ptp: bool = False, robot: str | None = None, config_pa
         chosen = {id(m) for m in selected_motions(program, all_ptp)}  # what optimize would work on
         for m in program.motions:
             flagged = id(m) in chosen
+            if m.flag is not None and m.flag.error is not None:  # optimize fails this move alone
+                errors.append(error_record(m.flag.error, files.src))
             end_known, end, end_reason = end_of(program, m)
             reasons = [r for r in (None if m.start.known else m.start.reason, end_reason) if r]
             start_known, end_known = _joint_space(desc, program, m, config, m.start.known, end_known,

@@ -90,17 +90,19 @@ def parse_inline_form(comment: str) -> InlineForm | None:
     return InlineForm(title, marker, metadata, version.group(1) if version else None, point, params)
 
 
-def parse_flag(body: str, span: Span, path) -> Flag:
-    """``;@krlopt key=value ...`` -> :class:`Flag`; unknown keys and bad values are KrlDataError."""
+def parse_flag(body: str, span: Span, path, column: int = 1) -> Flag:
+    """``;@krlopt key=value ...`` -> :class:`Flag`; unknown keys and bad values are KrlDataError
+    at the column of the key=value word (``column``: where ``body`` starts on its line)."""
     options: dict[str, str] = {}
-    for word in body.split():
+    for word_match in re.finditer(r"\S+", body):
+        word = word_match.group(0)
+        at = {"path": path, "line": span.line, "column": column + word_match.start()}
         key, sep, value = word.partition("=")
         key = key.strip().lower()
         if key not in FLAG_KEYS:
-            raise KrlDataError(f"unknown ;@krlopt key {key!r} (known: {', '.join(sorted(FLAG_KEYS))})",
-                               path=path, line=span.line, column=1)
+            raise KrlDataError(f"unknown ;@krlopt key {key!r} (known: {', '.join(sorted(FLAG_KEYS))})", **at)
         if key in options:
-            raise KrlDataError(f";@krlopt {key} given twice: keep one", path=path, line=span.line, column=1)
+            raise KrlDataError(f";@krlopt {key} given twice: keep one", **at)
         if key in FLAG_RANGES:
             low, high, unit = FLAG_RANGES[key]
             try:
@@ -109,18 +111,25 @@ def parse_flag(body: str, span: Span, path) -> Flag:
                 number = float("nan")
             if not sep or not low <= number <= high:
                 raise KrlDataError(f";@krlopt {key} must be a number from {low:g} to {high:g} ({unit}), "
-                                   f"got {value!r}", path=path, line=span.line, column=1)
+                                   f"got {value!r}", **at)
         elif key == "start":
             if not re.fullmatch(r"[$A-Za-z_][\w$]*", value):
-                raise KrlDataError(f";@krlopt start must name a point, got {value!r}",
-                                   path=path, line=span.line, column=1)
+                raise KrlDataError(f";@krlopt start must name a point, got {value!r}", **at)
         elif key == "skip":
             if sep and value.lower() not in ("true", "false"):
-                raise KrlDataError(f";@krlopt skip takes true/false, got {value!r}",
-                                   path=path, line=span.line, column=1)
+                raise KrlDataError(f";@krlopt skip takes true/false, got {value!r}", **at)
             value = value.lower() if sep else "true"
         options[key] = value
     return Flag(options, span)
+
+
+def _flag(body: str, span: Span, path, column: int) -> Flag:
+    """The flag of a ``;@krlopt`` line; one that does not parse carries its error (the move it
+    flags fails, the file's other moves go on)."""
+    try:
+        return parse_flag(body, span, path, column)
+    except KrlDataError as exc:
+        return Flag({}, span, error=exc)
 
 
 def scan_comments(lines: LineTable, path) -> CommentScan:
@@ -144,7 +153,8 @@ def scan_comments(lines: LineTable, path) -> CommentScan:
             stack.append((line, comment))
         elif flag := _FLAG.match(comment):
             start = m.start(2)
-            flags[line] = parse_flag(flag.group(1), lines.span(start, start + len(comment.rstrip())), path)
+            span = lines.span(start, start + len(comment.rstrip()))
+            flags[line] = _flag(flag.group(1), span, path, span.column + flag.start(1))
         if m.end() >= len(text):
             break
     folds.sort(key=lambda f: f.span.start)

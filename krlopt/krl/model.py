@@ -95,6 +95,7 @@ class Flag:
 
     options: dict[str, str]
     span: Span
+    error: Exception | None = None  # a KrlDataError when the flag does not parse: its move fails alone
 
 
 @dataclass

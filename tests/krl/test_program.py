@@ -101,17 +101,22 @@ def test_start_analysis():
     assert not s[9].known and s[9].reason == "first motion of routine helper"
 
 
-def test_unknown_flag_key_names_file_and_line():
-    text = INLINE.replace(";@krlopt duration=1.2", ";@krlopt speed=3")
-    with pytest.raises(KrlDataError) as info:
-        _program(text, "x.src")
-    assert (str(info.value.path), info.value.line) == ("x.src", 7) and "speed" in info.value.message
+def _flag_error(program):
+    """The error of the program's one flag that does not parse (its move fails, the file parses)."""
+    (error,) = [m.flag.error for m in program.motions if m.flag is not None and m.flag.error is not None]
+    assert isinstance(error, KrlDataError)
+    return error
+
+
+def test_unknown_flag_key_names_file_line_and_column():
+    text = INLINE.replace(";@krlopt duration=1.2", ";@krlopt duration=1.2 speed=3")
+    error = _flag_error(_program(text, "x.src"))
+    assert (str(error.path), error.line, error.column) == ("x.src", 7, 23) and "speed" in error.message
 
 
 @pytest.mark.parametrize("bad", ["duration=0", "duration=abc", "max_deviation=-1", "skip=maybe"])
 def test_bad_flag_values(bad):
-    with pytest.raises(KrlDataError):
-        _program(INLINE.replace("duration=1.2", bad))
+    assert _flag_error(_program(INLINE.replace("duration=1.2", bad))).column == 10
 
 
 def test_flag_not_above_a_motion_is_an_error():
@@ -183,6 +188,9 @@ def test_implausible_or_repeated_flag_values_are_located_errors(tmp_path, words,
 
     src = tmp_path / "F.src"
     src.write_text(f"DEF F( )\n  PTP XA\n  ;@krlopt {words}\n  PTP XB\nEND\n", encoding="ascii")
-    with pytest.raises(KrlDataError) as info:
-        parse_src(src)
-    assert message in str(info.value) and info.value.line == 3
+    (motion,) = [m for m in parse_src(src).motions if m.flag is not None]
+    error = motion.flag.error
+    assert isinstance(error, KrlDataError)
+    bad_word = words.split()[-1]  # the repeated key is the second word
+    assert message in str(error) and error.line == 3
+    assert error.column == len("  ;@krlopt ") + words.rindex(bad_word) + 1

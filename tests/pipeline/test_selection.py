@@ -8,6 +8,7 @@ import pytest
 from click.testing import CliRunner
 
 from krlopt.cli import cli
+from krlopt.selection import SKIP_REASON
 
 HOME = "{A1 -7.61,A2 -119.27,A3 88.49,A4 10.27,A5 32.41,A6 -10.19}"
 LAST = "{A1 -53.8,A2 -70.34,A3 98.82,A4 -69.87,A5 -58.7,A6 55.7}"
@@ -60,7 +61,9 @@ def test_skip_flag_leaves_the_move_alone_even_with_all_ptp(tmp_path):
     folder = _cell(tmp_path, "PTP XLAST\n;@krlopt skip\nPTP XHOME\n")
     code, moves = _run(folder, "--all-ptp")
     assert code == 0
-    assert [m["line"] for m in moves] == [2]
+    assert [m["line"] for m in moves] == [2, 4]
+    assert moves[1]["status"] == "skipped" and ";@krlopt skip" in moves[1]["reason"]
+    assert moves[1]["energy_initial_j"] is None  # listed, not simulated
 
 
 def test_estimated_duration_follows_vel_and_the_pdat_acc(tmp_path):
@@ -126,7 +129,8 @@ def test_scan_flags_what_optimize_works_on(tmp_path):
         motions = [m for p in json.loads(scan.stdout)["programs"] for m in p["motions"]]
         flagged = [m["line"] for m in motions if m["flagged"]]
         opt = CliRunner().invoke(cli, ["optimize", str(out), "--dry-run", "--format", "json", *args])
-        assert flagged == [m["line"] for m in json.loads(opt.stdout)["moves"]], args
+        worked_on = [m["line"] for m in json.loads(opt.stdout)["moves"] if m["reason"] != SKIP_REASON]
+        assert flagged == worked_on, args
 
 
 def test_a_program_failing_outside_its_moves_fails_alone(tmp_path, monkeypatch):

@@ -74,8 +74,8 @@ EXPECTED = {
     "Range": ("Range.dat", 3, 1, ["A5 150.000 outside [-125, 125]", "re-teach"]),
     "Unreach": ("Unreach.dat", 3, 1, ["out of reach"]),
     "NoTool": ("NoTool.dat", 3, 1, ["TOOL_DATA[3]", "give --config"]),
-    "BadKey": ("BadKey.src", 3, 1, ["unknown ;@krlopt key 'durtion'"]),
-    "BadVal": ("BadVal.src", 3, 1, ["duration must be a number from"]),
+    "BadKey": ("BadKey.src", 3, 10, ["unknown ;@krlopt key 'durtion'"]),  # the column of the key
+    "BadVal": ("BadVal.src", 3, 10, ["duration must be a number from"]),
 }
 
 
