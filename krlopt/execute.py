@@ -23,17 +23,20 @@ def default_jobs() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def _progress(total: int, enabled: bool):
-    """A tqdm bar on stderr for batches longer than a few seconds, on a terminal only (a log
+def progress_bar(total: int, enabled: bool, unit: str = "program", desc: str | None = None):
+    """A tqdm bar on stderr for work longer than a few seconds, on a terminal only (a log
     file or a pipe gets no carriage-return noise)."""
     from tqdm import tqdm
 
     interactive = hasattr(sys.stderr, "isatty") and sys.stderr.isatty()
-    return tqdm(total=total, unit="program", file=sys.stderr, delay=3.0,
+    return tqdm(total=total, unit=unit, desc=desc, file=sys.stderr, delay=3.0,
                 disable=not (enabled and interactive), leave=False, dynamic_ncols=True)
 
 
-def _warm_up() -> None:
+_progress = progress_bar
+
+
+def warm_up_worker() -> None:
     """Per worker process: build the grammars, load the compiled dynamics kernel and the default
     robot model once, so the first program of each worker does not pay for them."""
     try:
@@ -65,7 +68,7 @@ def run_jobs(
     with _progress(len(jobs), progress) as bar:
         if n_jobs <= 1 or len(jobs) == 1:
             return list(_tick(map(lambda job: process_program(job, settings), jobs), bar))
-        with ProcessPoolExecutor(max_workers=min(n_jobs, len(jobs)), initializer=_warm_up) as pool:
+        with ProcessPoolExecutor(max_workers=min(n_jobs, len(jobs)), initializer=warm_up_worker) as pool:
             chunk = max(1, len(jobs) // (8 * n_jobs))
             results = pool.map(process_program, jobs, [settings] * len(jobs), chunksize=chunk)
             return list(_tick(results, bar))

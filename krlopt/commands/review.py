@@ -23,8 +23,11 @@ from ._common import dynamics_options, motion_options
 @click.option("--cell", "cell_path", type=click.Path(path_type=Path, dir_okay=False), default=None,
               metavar="CELL.toml",
               help="The robot cell: obstacles, workspaces, clearance_mm (README, \"The cell\").")
+@click.option("--jobs", "n_jobs", type=click.IntRange(min=1), default=None,
+              help="Worker processes for the moves [default: all cores].")
+@click.option("--progress/--no-progress", default=True, help="Progress bar on stderr (on a terminal).")
 def command(orig: Path, out: Path, page: Path, robot, inertia, model, energy_model, motion, time_tolerance,
-            slack_s, no_compensation, no_friction, tradeoff_text, cell_path) -> None:
+            slack_s, no_compensation, no_friction, tradeoff_text, cell_path, n_jobs, progress) -> None:
     """Write a review page of the via points krlopt put into OUT (compared with ORIG).
 
     Per move: the numbers (energy before/after, saving, speed margins, peak torques, TCP
@@ -56,7 +59,9 @@ def command(orig: Path, out: Path, page: Path, robot, inertia, model, energy_mod
                         compensation=not no_compensation, friction=not no_friction,
                         cell=None if cell_path is None else str(cell_path), motion=motion,
                         time_tolerance=time_tolerance, slack_s=slack_s)
-    data = _collect(orig, out, settings, slacks)
+    from ..execute import default_jobs
+
+    data = _collect(orig, out, settings, slacks, default_jobs() if n_jobs is None else n_jobs, progress)
     if not data.moves and not data.diffs and not data.failed:
         raise click.UsageError(f"nothing to review: {out} has no changes against {orig}")
     data.meta["version"] = __version__
@@ -73,7 +78,7 @@ def command(orig: Path, out: Path, page: Path, robot, inertia, model, energy_mod
         raise click.exceptions.Exit(1)
 
 
-def _collect(orig: Path, out: Path, settings, slacks):
+def _collect(orig: Path, out: Path, settings, slacks, n_jobs: int = 1, progress: bool = False):
     """:func:`collect_review` on two folders or archives (read as the folders they hold); the
     page names the archives, never the temporary folders they were unpacked into."""
     from contextlib import ExitStack
@@ -83,7 +88,7 @@ def _collect(orig: Path, out: Path, settings, slacks):
 
     with ExitStack() as stack:
         orig_dir, out_dir = (stack.enter_context(opened_tree(p)) for p in (orig, out))
-        data = collect_review(orig_dir, out_dir, settings, tradeoff=slacks)
+        data = collect_review(orig_dir, out_dir, settings, tradeoff=slacks, n_jobs=n_jobs, progress=progress)
     named = {str(orig_dir): str(orig), str(out_dir): str(out)}
     for key, value in data.meta.items():
         if isinstance(value, str):

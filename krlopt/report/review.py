@@ -91,6 +91,7 @@ class ReviewMove:
     tradeoff: list = field(default_factory=list)  # TradeoffPoint per time budget (best energy)
     tcp: object = None  # krlopt.report.tcp_views.TcpPaths: the TCP paths and the cell, for the views
     output_line: int | None = None  # the move's line in the output file (``line`` is the input's)
+    caveats: list[str] = field(default_factory=list)  # the energy model's artefacts (grid, regeneration)
 
     @property
     def time_change_s(self) -> float | None:
@@ -463,26 +464,117 @@ def _at_input_line(record: MoveResult, lines: dict[int, int]) -> MoveResult:
     return replace(record, line=lines.get(record.line, record.line))
 
 
-def collect_review(orig: Path | str, out: Path | str, settings, tradeoff=DEFAULT_TRADEOFF_S) -> ReviewData:
+def is_krlopt_report(path: Path) -> bool:
+    """Whether ``path`` is a report krlopt wrote (``--report``: its CSV header), not a program."""
+    from ..results import REPORT_COLUMNS
+
+    if path.suffix.lower() != ".csv" or not path.is_file():
+        return False
+    with open(path, "rb") as fh:
+        head = fh.read(4096).decode("utf-8-sig", errors="replace").splitlines()
+    return bool(head) and head[0].strip().split(",") == REPORT_COLUMNS
+
+
+@dataclass
+class _MoveTask:
+    """One move to re-simulate for the page (picklable: it may run in a worker process)."""
+
+    record: MoveResult  # the pipeline's record (lines of the output file)
+    input_line: int
+    ctx: _Context
+    files: tuple[str, ...]
+    tree_robot: object
+    notes: tuple[str, ...] = ()
+
+
+def review_task(task: _MoveTask, settings, cell, slacks) -> ReviewMove:
+    """The page's record of one move: both programs simulated (on the robot its backup names),
+    the numbers, the caveats of the energy model, the time-energy curve and the TCP paths."""
+    from ..backup.identify import description_for
+    from ..motion.plausible import saving_notes
+    from ..robot.dynamics import build_dynamics
+    from .tcp_views import tcp_paths
+
+    record, ctx = task.record, task.ctx
+    desc, _ = description_for(task.tree_robot, settings.robot, settings.soft_limit_margin_deg)
+    dyn = build_dynamics(desc, inertia=settings.inertia, payload=ctx.load, compensation=settings.compensation,
+                         model=settings.model, friction=settings.friction)
+    before, after = _simulate_both(dyn, record, ctx, settings)
+    move = review_move(replace(record, line=task.input_line), before, after, dyn.desc, task.files)
+    move.output_line = record.line
+    move.notes += list(task.notes)
+    move.caveats = saving_notes(before, after, record.energy_model)
+    if slacks:
+        move.tradeoff = move_tradeoff(dyn, record, ctx, settings, slacks)
+    move.tcp = tcp_paths(dyn.desc, before, after, cell)
+    return move
+
+
+def _in_order(fn, items: list, n_jobs: int, bar) -> list:
+    """``fn`` of every item, in order: in worker processes when there are several items and
+    ``n_jobs`` > 1; ``bar`` ticks once per item."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    from ..execute import warm_up_worker
+
+    results = []
+    if n_jobs <= 1 or len(items) <= 1:
+        for item in items:
+            results.append(fn(item))
+            bar.update(1)
+        return results
+    with ProcessPoolExecutor(max_workers=min(n_jobs, len(items)), initializer=warm_up_worker) as pool:
+        for result in pool.map(fn, items):
+            results.append(result)
+            bar.update(1)
+    return results
+
+
+def _dry_runs(jobs, dry, n_jobs: int, progress: bool) -> list:
+    """The pipeline's dry run of every changed program (its records of krlopt's via points)."""
+    from functools import partial
+
+    from .. import pipeline
+    from ..execute import progress_bar
+
+    with progress_bar(len(jobs), progress, unit="program", desc="programs") as bar:
+        return _in_order(partial(pipeline.process_program, settings=dry), jobs, n_jobs, bar)
+
+
+def _review_all(tasks: list[_MoveTask], settings, cell, slacks, n_jobs: int,
+                progress: bool) -> list[ReviewMove]:
+    """:func:`review_task` of every task, in order, with a progress bar on stderr (a terminal only)."""
+    from functools import partial
+
+    from ..execute import progress_bar
+
+    with progress_bar(len(tasks), progress, unit="move", desc="review") as bar:
+        return _in_order(partial(review_task, settings=settings, cell=cell, slacks=tuple(slacks)), tasks,
+                         n_jobs, bar)
+
+
+def collect_review(orig: Path | str, out: Path | str, settings, tradeoff=DEFAULT_TRADEOFF_S,
+                   n_jobs: int = 1, progress: bool = False) -> ReviewData:
     """Recognise krlopt's via points in the changed programs of ``out`` and simulate them.
 
     ``settings`` is a :class:`krlopt.pipeline.Settings` (robot, models); it is run as a dry
     run. Each move also gets its time-energy tradeoff at the slacks ``tradeoff`` [s] (none when
-    empty). Raises :class:`~krlopt.errors.OutputError` when a folder does not exist.
+    empty). ``n_jobs`` worker processes share the moves (and the programs); ``progress`` shows
+    a bar on stderr. A krlopt report written into ``out`` is no change to review (it is named
+    in the page's header). Raises :class:`~krlopt.errors.OutputError` when a folder does not exist.
     """
-    from ..backup.identify import attach_robots, description_for
+    from ..backup.identify import attach_robots
     from ..batch import collect_inputs, program_jobs
     from ..cell import run_cell
     from ..motion.models import effective_motion
-    from ..pipeline import process_program
-    from ..robot.dynamics import build_dynamics
-    from .tcp_views import tcp_paths
 
     orig, out = Path(orig), Path(out)
     for root in (orig, out):
         if not root.is_dir():
             raise OutputError(f"{root}: no such folder")
     diffs = tree_diff(orig, out)
+    reports = [d.path for d in diffs if d.status == "added" and is_krlopt_report(out / d.path)]
+    diffs = [d for d in diffs if d.path not in reports]
     changed = {d.path for d in diffs if d.status != "removed"}
     warnings: list[str] = []
     jobs = [j for j in program_jobs(collect_inputs([out], warnings), [out], None)
@@ -498,14 +590,15 @@ def collect_review(orig: Path | str, out: Path | str, settings, tradeoff=DEFAULT
                                                                                     settings.model),
                                                    "robot": settings.robot or "the backup's (default "
                                                                               "kr210-r2700-2)"})
+    if reports:
+        data.meta["not reviewed"] = ", ".join(reports) + " (krlopt's report, not a program)"
     cell = run_cell(settings.cell, (str(out),))  # --cell and the backup's KUKA workspaces
     if cell is not None:
         count = len(cell.workspaces) + len(cell.axis_workspaces)
         data.meta["cell"] = (f"{settings.cell or 'no --cell'} (clearance {cell.clearance_mm:g} mm"
                              + (f", {count} workspace(s) incl. the backup's KUKA ones)" if count else ")"))
-    robots: set[str] = set()  # the descriptions the moves were simulated with
-    for job in jobs:
-        outcome = process_program(job, dry)
+    tasks = []
+    for job, outcome in zip(jobs, _dry_runs(jobs, dry, n_jobs, progress), strict=True):
         data.failed.extend(_relative(f.error, out) for f in outcome.files if f.error)
         files = tuple(r for r in (job.src_rel, job.dat_rel) if r)
         lines = input_lines(orig / job.src_rel, out / job.src_rel) if outcome.moves else {}
@@ -520,20 +613,11 @@ def collect_review(orig: Path | str, out: Path | str, settings, tradeoff=DEFAULT
                 why = f"not reviewed: the program does not parse ({_first_line(errors[0])})"
                 data.other_moves.append(replace(_at_input_line(record, lines), reason=why))
                 continue
-            desc, _ = description_for(job.tree_robot, settings.robot, settings.soft_limit_margin_deg)
-            robots.add(record.robot or desc.name)
-            ctx = contexts.get(record.line, _Context())
-            dyn = build_dynamics(desc, inertia=settings.inertia, payload=ctx.load,
-                                 compensation=settings.compensation, model=settings.model,
-                                 friction=settings.friction)
-            before, after = _simulate_both(dyn, record, ctx, settings)
-            move = review_move(_at_input_line(record, lines), before, after, dyn.desc, files)
-            move.output_line = record.line
-            move.notes += [f"without tool and load data: {_first_line(e)}" for e in errors]
-            if tradeoff:
-                move.tradeoff = move_tradeoff(dyn, record, ctx, settings, tradeoff)
-            move.tcp = tcp_paths(dyn.desc, before, after, cell)
-            data.moves.append(move)
+            tasks.append(_MoveTask(record, lines.get(record.line, record.line),
+                                   contexts.get(record.line, _Context()), files, job.tree_robot,
+                                   tuple(f"without tool and load data: {_first_line(e)}" for e in errors)))
+    data.moves = _review_all(tasks, settings, cell, tradeoff, n_jobs, progress)
+    robots = {m.robot for m in (t.record for t in tasks) if m.robot}
     if robots:
         data.meta["robot"] = "; ".join(sorted(robots))
     data.meta["warnings"] = "; ".join(warnings) if warnings else ""
