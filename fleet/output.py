@@ -51,7 +51,7 @@ def top_rows(result: FleetResult, top: int | None) -> pd.DataFrame:
 
 def _num(value, digits: int) -> str:
     value = _plain(value)
-    return "-" if value is None else f"{value:,.{digits}f}"
+    return "-" if value is None else f"{value:.{digits}f}"  # no thousands separator: 4,560 reads 4.56
 
 
 def format_table(result: FleetResult, top: int | None = None) -> str:

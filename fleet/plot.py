@@ -30,13 +30,13 @@ def plot_savings(result: FleetResult, path: Path | str, top: int | None = None) 
     total = result.totals["kwh_per_year"]
     if len(rows):
         bars = ax.barh(labels, rows["kwh_per_year"].to_numpy(dtype=float), color="tab:green")
-        ax.bar_label(bars, labels=[f"{v:,.1f}" for v in rows["kwh_per_year"]], padding=3, fontsize=8)
+        ax.bar_label(bars, labels=[f"{v:.1f}" for v in rows["kwh_per_year"]], padding=3, fontsize=8)
         ax.margins(x=0.15)
     else:
         ax.text(0.5, 0.5, "no savings to show", ha="center", va="center", transform=ax.transAxes)
         ax.set_yticks([])
     ax.set_xlabel("saving [kWh/year]")
-    ax.set_title(f"Largest savings (fleet total {total:,.1f} kWh/year)", fontsize=10)
+    ax.set_title(f"Largest savings (fleet total {total:.1f} kWh/year)", fontsize=10)
     ax.grid(axis="x", alpha=0.3)
     save_png(fig, path, dpi=100)
     return len(rows)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 
 import click
 
@@ -20,14 +21,41 @@ class CommandError(click.ClickException):
 POSE_KEYS = ("X", "Y", "Z", "A", "B", "C")
 
 
+# what the fields of the command line's aggregates take (axes, frames, loads)
+FIELD_TAKES = {**{k: "a number (degrees)" for k in AXIS_KEYS + ("A", "B", "C")},
+               **{f"E{i}": "a number (an external axis: degrees or mm)" for i in range(1, 7)},
+               **{k: "a number (mm)" for k in ("X", "Y", "Z")}, "M": "a number (kg)",
+               **{k: "a whole number or a bit value like 'B110'" for k in ("S", "T")},
+               "CM": "a frame {X ..,Y ..,Z ..,A ..,B ..,C ..}", "J": "{X ..,Y ..,Z ..} (kg m^2)"}
+_FIELD_BEFORE = re.compile(r"([A-Za-z_$][A-Za-z0-9_$]*)\s*$")
+
+
+def _field_error(text: str, exc: KrlError) -> str | None:
+    """'A1 takes a number (degrees), got 'x'' for a value the grammar does not take after a field
+    the command line knows (None for other errors: the grammar's own message stands)."""
+    column = getattr(exc, "column", None)
+    if getattr(exc, "line", None) != 1 or not column or "unexpected" not in str(exc):
+        return None
+    before, at = text[:column - 1], text[column - 1:]
+    field = _FIELD_BEFORE.search(before)
+    if field is None or field.group(1).upper() not in FIELD_TAKES:
+        return None
+    name = field.group(1).upper()
+    got = re.match(r"[^,}]*", at).group(0).strip()
+    where = f"{exc.path}:{exc.line}:{column}" if getattr(exc, "path", None) else f"column {column}"
+    shown = f"got {got!r}" if got else "got no value"
+    return f"{where}: {name} takes {FIELD_TAKES[name]}, {shown}\n{getattr(exc, 'context', '') or ''}".rstrip()
+
+
 def parse_aggregate_option(text: str, option: str):
-    """A KRL aggregate from the command line, parsed with the project's own grammar."""
+    """A KRL aggregate from the command line, parsed with the project's own grammar; a bad value
+    of a known field says what the field takes."""
     from ..krl.values import parse_aggregate
 
     try:
         return parse_aggregate(text, source=f"option {option}")
     except KrlError as exc:
-        raise click.BadParameter(str(exc), param_hint=option) from None
+        raise click.BadParameter(_field_error(text, exc) or str(exc), param_hint=option) from None
 
 
 def axes_from_option(text: str, option: str) -> list[float]:
@@ -40,6 +68,11 @@ def axes_from_option(text: str, option: str) -> list[float]:
     if not all(math.isfinite(v) for v in values):
         raise click.BadParameter(f"non-finite axis value in {text!r}", param_hint=option)
     return values
+
+
+def clip(text: str, width: int) -> str:
+    """``text`` cut to ``width`` characters for a table cell, the cut marked with an ellipsis."""
+    return text if len(text) <= width else text[:width - 1] + "\u2026"
 
 
 def json_dumps(document) -> str:

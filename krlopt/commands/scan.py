@@ -17,7 +17,7 @@ from ..krl.parse import parse_dat, parse_src
 from ..krl.tree import find_point, trees_by_src
 from ..robot.description import load_robot
 from ..selection import selected_motions
-from ._common import json_dumps
+from ._common import clip, json_dumps
 
 _AXIS_TYPES = {"E6AXIS", "AXIS"}
 _POSE_TYPES = {"E6POS", "POS", "FRAME"}
@@ -201,7 +201,7 @@ def _table(doc: dict) -> str:
                          f"data only: no .src beside {prog['dat']}"))
         for m in prog["motions"]:
             end = m["end"] if m["end_known"] else "no"
-            rows.append((prog["name"], str(m["line"]), m["kind"], (m["target"] or "")[:32],
+            rows.append((prog["name"], str(m["line"]), m["kind"], clip(m["target"] or "", 32),
                          "yes" if m["flagged"] else "", "yes" if m["start_known"] else "no", end,
                          m["reason"]))
     widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]) - 1)]
@@ -247,7 +247,7 @@ def command(paths, all_ptp, fmt, robot, config_path) -> None:
         click.echo(json_dumps(doc))
     elif fmt == "csv":
         click.echo(_csv(doc), nl=False)
-    else:
+    elif doc["programs"]:  # no header above "no KRL programs found"
         click.echo(_table(doc), nl=False)
     for err in doc["errors"]:
         click.echo(f"Error: {where(err)}: {err['message']}", err=True)

@@ -71,6 +71,14 @@ def _table(summary: dict) -> str:
     ]
     if summary["via_deg"] is not None:
         rows.append(("via deg", summary["via_deg"]))
+    source = summary.get("via_source")
+    if source == "midpoint":
+        polynomial = summary.get("motion", "polynomial") == "polynomial"
+        lines.append("via           the midpoint of start and end, put in by default (no --via given; "
+                     + ("the polynomial's point at half the move time, the move as written; " if polynomial
+                        else "written as PTP ... C_DIS; ") + "--no-via: the move without a via point)")
+    elif source == "none":
+        lines.append("via           none (the move as written)")
     for name, values in rows:
         cells = [v if isinstance(v, str) else f"{v:.2f}" for v in values]
         lines.append(f"{name:<12}" + "".join(f"{c:>11}" for c in cells))
@@ -175,15 +183,19 @@ def command(start_text, end_text, via_text, no_via, motion_name, cdis_mm, durati
             if axes is not None:
                 dyn.desc.check_axes(axes, what)
         motion = None
+        via_source = "given" if via is not None else "none" if no_via else "midpoint"
         if motion_name == "controller":
             from ..motion.controller import ControllerMotion
 
             motion = ControllerMotion.from_description(dyn.desc)
             if via is None and not no_via and not do_optimize:  # --optimize compares with the original
                 via = (start + end) / 2.0  # the default via point, written as PTP ... C_DIS
+            elif via is None:
+                via_source = "none"
         sim = simulate(dyn, start, end, via, duration, step, energy_model, vel_percent, tool,
                        motion=motion, via_approx=Approximation("cdis", cdis_mm))
         summary = sim.summary()
+        summary["via_source"] = via_source  # given | midpoint (the default without --via) | none
         share = dyn.desc.raw.get("motion", {}).get("thesis_timing_power_share")
         if share is not None and motion is not None:  # the controller motion's calibration measure
             from ..motion.controller import threshold_timed
