@@ -490,6 +490,13 @@ class _MoveTask:
 def review_task(task: _MoveTask, settings, cell, slacks) -> ReviewMove:
     """The page's record of one move: both programs simulated (on the robot its backup names),
     the numbers, the caveats of the energy model, the time-energy curve and the TCP paths."""
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1, user_api="blas"):  # the same figures in a worker as here
+        return _review_task(task, settings, cell, slacks)
+
+
+def _review_task(task: _MoveTask, settings, cell, slacks) -> ReviewMove:
     from ..backup.identify import description_for
     from ..motion.plausible import saving_notes
     from ..robot.dynamics import build_dynamics

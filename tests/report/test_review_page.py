@@ -57,13 +57,31 @@ def test_long_names_wrap_inside_the_summary_table(palettieren):
     assert html.index('<table id="moves">') == start + len('<div class="wide">\n')
 
 
-def test_collect_review_ticks_a_bar_per_move(tmp_path, monkeypatch):
+@pytest.fixture(scope="module")
+def all_ptp_out(tmp_path_factory):
+    out = tmp_path_factory.mktemp("allptp") / "out"
+    assert CliRunner().invoke(cli, ["optimize", str(SAMPLES / "palettieren"), "-o", str(out),
+                                    "--all-ptp", "--no-progress", "--jobs", "1"]).exit_code == 0
+    return out
+
+
+def test_worker_processes_give_the_same_page_figures(all_ptp_out):
+    from krlopt.report.review import collect_review
+
+    one = collect_review(SAMPLES / "palettieren", all_ptp_out, Settings(), tradeoff=(), n_jobs=1)
+    two = collect_review(SAMPLES / "palettieren", all_ptp_out, Settings(), tradeoff=(), n_jobs=2)
+    assert len(one.moves) == len(two.moves) >= 2
+    for a, b in zip(one.moves, two.moves, strict=True):
+        assert (a.line, a.energy_before_j, a.energy_after_j, a.duration_after_s, a.caveats) == \
+            (b.line, b.energy_before_j, b.energy_after_j, b.duration_after_s, b.caveats)
+        assert np.array_equal(a.curves.power_after, b.curves.power_after)
+
+
+def test_collect_review_ticks_a_bar_per_move(all_ptp_out, monkeypatch):
     from krlopt import execute
     from krlopt.report.review import collect_review
 
-    out = tmp_path / "out"
-    assert CliRunner().invoke(cli, ["optimize", str(SAMPLES / "palettieren"), "-o", str(out),
-                                    "--all-ptp", "--no-progress", "--jobs", "1"]).exit_code == 0
+    out = all_ptp_out
     bars = []
 
     class Bar:
