@@ -70,7 +70,8 @@ def command(orig: Path, out: Path, page: Path, robot, inertia, model, energy_mod
     t = totals(data.moves)
     click.echo(str(page))
     click.echo(f"{t['moves']} via point(s) in {len(data.diffs)} changed file(s): {t['before_j']:.1f} J -> "
-               f"{t['after_j']:.1f} J, saving {t['saving_j']:.1f} J ({t['saving_pct']:.1f} %); "
+               f"{t['after_j']:.1f} J, saving {t['saving_j']:.1f} J "
+               f"({t['saving_pct']:.1f} % of these moves' energy); "
                f"{len(data.failed)} failed", err=True)
     for error in data.failed:
         click.echo(f"Error: {where(error)}: {error.get('message')}", err=True)
