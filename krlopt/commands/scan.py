@@ -20,7 +20,7 @@ from ..krl.parse import parse_dat, parse_src
 from ..krl.tree import build_tree, find_point, trees_by_src
 from ..robot.description import load_robot
 from ..selection import selected_motions
-from ._common import json_dumps
+from ._common import clip, json_dumps
 
 _AXIS_TYPES = {"E6AXIS", "AXIS"}
 _POSE_TYPES = {"E6POS", "POS", "FRAME"}
@@ -138,6 +138,8 @@ def scan_paths(paths, all_ptp: bool = False, robot: str | None = None, config_pa
         chosen = {id(m) for m in selected_motions(program, all_ptp)}  # what optimize would work on
         for m in program.motions:
             flagged = id(m) in chosen
+            if m.flag is not None and m.flag.error is not None:  # optimize fails this move alone
+                errors.append(error_record(m.flag.error, files.src))
             end_known, end, end_reason = end_of(program, m)
             reasons = [r for r in (None if m.start.known else m.start.reason, end_reason) if r]
             start_known, end_known = _joint_space(desc, program, m, config, m.start.known, end_known,
@@ -305,7 +307,7 @@ def _table(doc: dict) -> str:
                          f"data only: no .src beside {prog['dat']}"))
         for m in prog["motions"]:
             end = m["end"] if m["end_known"] else "no"
-            rows.append((prog["name"], str(m["line"]), m["kind"], (m["target"] or "")[:32],
+            rows.append((prog["name"], str(m["line"]), m["kind"], clip(m["target"] or "", 32),
                          "yes" if m["flagged"] else "", "yes" if m["start_known"] else "no", end,
                          m["reason"]))
     widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]) - 1)]
@@ -380,7 +382,7 @@ def command(paths, all_ptp, fmt, robot, config_path, hints_path, blockers) -> No
         click.echo(json_dumps(doc))
     elif fmt == "csv":
         click.echo(_csv(doc), nl=False)
-    else:
+    elif doc["programs"]:  # no header above "no KRL programs found"
         click.echo(_table(doc), nl=False)
     for err in doc["errors"]:
         click.echo(f"Error: {where(err)}: {err['message']}", err=True)

@@ -90,6 +90,8 @@ class ReviewMove:
     duration_after_s: float | None = None
     tradeoff: list = field(default_factory=list)  # TradeoffPoint per time budget (best energy)
     tcp: object = None  # krlopt.report.tcp_views.TcpPaths: the TCP paths and the cell, for the views
+    output_line: int | None = None  # the move's line in the output file (``line`` is the input's)
+    caveats: list[str] = field(default_factory=list)  # the energy model's artefacts (grid, regeneration)
 
     @property
     def time_change_s(self) -> float | None:
@@ -368,26 +370,45 @@ class _Context:
     via_approx: object = None  # how that via motion blends, as written (None: krlopt's default)
 
 
-def _program_contexts(job) -> dict[int, _Context]:
+def _program_contexts(job) -> tuple[dict[int, _Context] | None, list[dict]]:
     """VEL %, tool and load of each motion of a program by line, as the pipeline sees them
-    (parsed once per program; a line that is missing gets the defaults)."""
+    (parsed once per program), and the errors that made them incomplete.
+
+    A program that does not parse gives ``None`` (its moves cannot be re-simulated as the
+    controller runs them); a ``$config.dat`` that does not parse gives the contexts without
+    tools and loads, as the pipeline then used them, and its error. Errors are
+    ``{"file", "line", "column", "message"}`` records.
+    """
     from ..emit import existing_via
+    from ..errors import error_record
     from ..jointspace import motion_context, written_timing
     from ..krl import load_config, parse_program
 
     try:
         program = parse_program(job.src, job.dat)
-        config = load_config(job.config) if job.config else None
-        contexts = {}
-        for motion in program.motions:
-            ctx = motion_context(program, motion, config)
-            vel, acc, approx = written_timing(program, motion)
-            via_vel, via_acc, via_approx = written_timing(program, existing_via(program, motion))
-            contexts[motion.line] = _Context(vel, ctx.tool, ctx.load, acc, approx, (via_vel, via_acc),
-                                             via_approx)
-        return contexts
-    except KrlError:
-        return {}
+    except KrlError as exc:
+        return None, [error_record(exc, job.src)]
+    errors = []
+    config_path = job.config or (job.tree.config_for(job.src) if job.tree is not None else None)
+    try:
+        config = load_config(config_path) if config_path else None
+    except KrlError as exc:  # the pipeline goes on without it, so does the review, saying so
+        config = None
+        errors.append(error_record(exc, config_path))
+    contexts = {}
+    for motion in program.motions:
+        ctx = motion_context(program, motion, config)
+        vel, acc, approx = written_timing(program, motion)
+        via_vel, via_acc, via_approx = written_timing(program, existing_via(program, motion))
+        contexts[motion.line] = _Context(vel, ctx.tool, ctx.load, acc, approx, (via_vel, via_acc),
+                                         via_approx)
+    return contexts, errors
+
+
+def _first_line(error: dict) -> str:
+    from ..errors import where
+
+    return f"{where(error)}: {str(error.get('message', '')).splitlines()[0]}"
 
 
 def _relative(error: dict, root: Path) -> dict:
@@ -422,30 +443,150 @@ def _simulate_both(dyn, record: MoveResult, ctx: _Context, settings):
     return before, after
 
 
-def collect_review(orig: Path | str, out: Path | str, settings, tradeoff=DEFAULT_TRADEOFF_S) -> ReviewData:
+def input_lines(orig_file: Path, out_file: Path) -> dict[int, int]:
+    """Output line -> input line (1-based) of the lines krlopt kept: the lines of the output
+    file that the diff leaves unchanged (a via point inserts lines, so the move below moves down)."""
+    import difflib
+
+    from .diff import _lines
+
+    if not orig_file.is_file() or not out_file.is_file():
+        return {}
+    a, b = _lines(orig_file.read_bytes()), _lines(out_file.read_bytes())
+    mapping = {}
+    for block in difflib.SequenceMatcher(None, a, b, autojunk=False).get_matching_blocks():
+        mapping.update({block.b + k + 1: block.a + k + 1 for k in range(block.size)})
+    return mapping
+
+
+def _at_input_line(record: MoveResult, lines: dict[int, int]) -> MoveResult:
+    """The record with the move's line in the input file (the pipeline ran on the output)."""
+    return replace(record, line=lines.get(record.line, record.line))
+
+
+def is_krlopt_report(path: Path) -> bool:
+    """Whether ``path`` is a report krlopt wrote (``--report``: its CSV header), not a program."""
+    from ..results import REPORT_COLUMNS
+
+    if path.suffix.lower() != ".csv" or not path.is_file():
+        return False
+    with open(path, "rb") as fh:
+        head = fh.read(4096).decode("utf-8-sig", errors="replace").splitlines()
+    return bool(head) and head[0].strip().split(",") == REPORT_COLUMNS
+
+
+@dataclass
+class _MoveTask:
+    """One move to re-simulate for the page (picklable: it may run in a worker process)."""
+
+    record: MoveResult  # the pipeline's record (lines of the output file)
+    input_line: int
+    ctx: _Context
+    files: tuple[str, ...]
+    tree_robot: object
+    notes: tuple[str, ...] = ()
+
+
+def review_task(task: _MoveTask, settings, cell, slacks) -> ReviewMove:
+    """The page's record of one move: both programs simulated (on the robot its backup names),
+    the numbers, the caveats of the energy model, the time-energy curve and the TCP paths."""
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1, user_api="blas"):  # the same figures in a worker as here
+        return _review_task(task, settings, cell, slacks)
+
+
+def _review_task(task: _MoveTask, settings, cell, slacks) -> ReviewMove:
+    from ..backup.identify import description_for
+    from ..motion.plausible import saving_notes
+    from ..robot.dynamics import build_dynamics
+    from .tcp_views import tcp_paths
+
+    record, ctx = task.record, task.ctx
+    desc, _ = description_for(task.tree_robot, settings.robot, settings.soft_limit_margin_deg)
+    dyn = build_dynamics(desc, inertia=settings.inertia, payload=ctx.load, compensation=settings.compensation,
+                         model=settings.model, friction=settings.friction)
+    before, after = _simulate_both(dyn, record, ctx, settings)
+    move = review_move(replace(record, line=task.input_line), before, after, dyn.desc, task.files)
+    move.output_line = record.line
+    move.notes += list(task.notes)
+    move.caveats = saving_notes(before, after, record.energy_model)
+    if slacks:
+        move.tradeoff = move_tradeoff(dyn, record, ctx, settings, slacks)
+    move.tcp = tcp_paths(dyn.desc, before, after, cell)
+    return move
+
+
+def _in_order(fn, items: list, n_jobs: int, bar) -> list:
+    """``fn`` of every item, in order: in worker processes when there are several items and
+    ``n_jobs`` > 1; ``bar`` ticks once per item."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    from ..execute import warm_up_worker
+
+    results = []
+    if n_jobs <= 1 or len(items) <= 1:
+        for item in items:
+            results.append(fn(item))
+            bar.update(1)
+        return results
+    with ProcessPoolExecutor(max_workers=min(n_jobs, len(items)), initializer=warm_up_worker) as pool:
+        for result in pool.map(fn, items):
+            results.append(result)
+            bar.update(1)
+    return results
+
+
+def _dry_runs(jobs, dry, n_jobs: int, progress: bool) -> list:
+    """The pipeline's dry run of every changed program (its records of krlopt's via points)."""
+    from functools import partial
+
+    from .. import pipeline
+    from ..execute import progress_bar
+
+    with progress_bar(len(jobs), progress, unit="program", desc="programs") as bar:
+        return _in_order(partial(pipeline.process_program, settings=dry), jobs, n_jobs, bar)
+
+
+def _review_all(tasks: list[_MoveTask], settings, cell, slacks, n_jobs: int,
+                progress: bool) -> list[ReviewMove]:
+    """:func:`review_task` of every task, in order, with a progress bar on stderr (a terminal only)."""
+    from functools import partial
+
+    from ..execute import progress_bar
+
+    with progress_bar(len(tasks), progress, unit="move", desc="review") as bar:
+        return _in_order(partial(review_task, settings=settings, cell=cell, slacks=tuple(slacks)), tasks,
+                         n_jobs, bar)
+
+
+def collect_review(orig: Path | str, out: Path | str, settings, tradeoff=DEFAULT_TRADEOFF_S,
+                   n_jobs: int = 1, progress: bool = False) -> ReviewData:
     """Recognise krlopt's via points in the changed programs of ``out`` and simulate them.
 
     ``settings`` is a :class:`krlopt.pipeline.Settings` (robot, models); it is run as a dry
     run. Each move also gets its time-energy tradeoff at the slacks ``tradeoff`` [s] (none when
-    empty). Raises :class:`~krlopt.errors.OutputError` when a folder does not exist.
+    empty). ``n_jobs`` worker processes share the moves (and the programs); ``progress`` shows
+    a bar on stderr. A krlopt report written into ``out`` is no change to review (it is named
+    in the page's header). Raises :class:`~krlopt.errors.OutputError` when a folder does not exist.
     """
+    from ..backup.identify import attach_robots
     from ..batch import collect_inputs, program_jobs
     from ..cell import run_cell
     from ..motion.models import effective_motion
-    from ..pipeline import process_program
-    from ..robot.description import load_robot
-    from ..robot.dynamics import build_dynamics
-    from .tcp_views import tcp_paths
 
     orig, out = Path(orig), Path(out)
     for root in (orig, out):
         if not root.is_dir():
             raise OutputError(f"{root}: no such folder")
     diffs = tree_diff(orig, out)
+    reports = [d.path for d in diffs if d.status == "added" and is_krlopt_report(out / d.path)]
+    diffs = [d for d in diffs if d.path not in reports]
     changed = {d.path for d in diffs if d.status != "removed"}
     warnings: list[str] = []
     jobs = [j for j in program_jobs(collect_inputs([out], warnings), [out], None)
             if {j.src_rel, j.dat_rel} & changed]
+    attach_robots(jobs, [out], settings.robot, warnings)  # the robot each backup tree names, as optimize
     dry = replace(settings, dry_run=True, update=False, written_only=True)
     data = ReviewData(moves=[], diffs=diffs, meta={"original": str(orig), "output": str(out),
                                                    "energy model": settings.energy_model,
@@ -456,30 +597,35 @@ def collect_review(orig: Path | str, out: Path | str, settings, tradeoff=DEFAULT
                                                                                     settings.model),
                                                    "robot": settings.robot or "the backup's (default "
                                                                               "kr210-r2700-2)"})
+    if reports:
+        data.meta["not reviewed"] = ", ".join(reports) + " (krlopt's report, not a program)"
     cell = run_cell(settings.cell, (str(out),))  # --cell and the backup's KUKA workspaces
     if cell is not None:
         count = len(cell.workspaces) + len(cell.axis_workspaces)
         data.meta["cell"] = (f"{settings.cell or 'no --cell'} (clearance {cell.clearance_mm:g} mm"
                              + (f", {count} workspace(s) incl. the backup's KUKA ones)" if count else ")"))
-    for job in jobs:
-        outcome = process_program(job, dry)
+    tasks = []
+    for job, outcome in zip(jobs, _dry_runs(jobs, dry, n_jobs, progress), strict=True):
         data.failed.extend(_relative(f.error, out) for f in outcome.files if f.error)
         files = tuple(r for r in (job.src_rel, job.dat_rel) if r)
-        contexts = _program_contexts(job) if outcome.moves else {}
+        lines = input_lines(orig / job.src_rel, out / job.src_rel) if outcome.moves else {}
+        contexts, errors = _program_contexts(job) if outcome.moves else ({}, [])
+        errors = [_relative(e, out) for e in errors]
+        data.failed.extend(e for e in errors if e not in data.failed)  # one $config.dat, many programs
         for record in outcome.moves:
             if not (record.via_name and record.via and record.start and record.end and record.duration_s):
-                data.other_moves.append(record)
+                data.other_moves.append(_at_input_line(record, lines))
                 continue
-            desc = load_robot(settings.robot)
-            ctx = contexts.get(record.line, _Context())
-            dyn = build_dynamics(desc, inertia=settings.inertia, payload=ctx.load,
-                                 compensation=settings.compensation, model=settings.model,
-                                 friction=settings.friction)
-            before, after = _simulate_both(dyn, record, ctx, settings)
-            move = review_move(record, before, after, dyn.desc, files)
-            if tradeoff:
-                move.tradeoff = move_tradeoff(dyn, record, ctx, settings, tradeoff)
-            move.tcp = tcp_paths(dyn.desc, before, after, cell)
-            data.moves.append(move)
+            if contexts is None:  # not re-simulated at a VEL, tool and load it does not run with
+                why = f"not reviewed: the program does not parse ({_first_line(errors[0])})"
+                data.other_moves.append(replace(_at_input_line(record, lines), reason=why))
+                continue
+            tasks.append(_MoveTask(record, lines.get(record.line, record.line),
+                                   contexts.get(record.line, _Context()), files, job.tree_robot,
+                                   tuple(f"without tool and load data: {_first_line(e)}" for e in errors)))
+    data.moves = _review_all(tasks, settings, cell, tradeoff, n_jobs, progress)
+    robots = {m.robot for m in (t.record for t in tasks) if m.robot}
+    if robots:
+        data.meta["robot"] = "; ".join(sorted(robots))
     data.meta["warnings"] = "; ".join(warnings) if warnings else ""
     return data
