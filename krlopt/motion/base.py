@@ -25,6 +25,11 @@ MOTION_MODELS = ("controller", "polynomial")
 DEFAULT_MOTION = "controller"
 
 
+class PlanningError(ValueError):
+    """A motion model cannot plan these segments (e.g. ruckig finds no profile): an optimiser's
+    candidate that is no candidate. Anything else a model raises is a bug and surfaces."""
+
+
 @dataclass(frozen=True)
 class Approximation:
     """How a PTP motion blends into the next one, as the program says.

@@ -69,7 +69,7 @@ import ruckig
 from numba import njit
 from scipy.signal import lfilter
 
-from .base import SampledMotion
+from .base import PlanningError, SampledMotion
 
 _PIECES = 9  # per ruckig plan and axis: 2 brake pieces + 7 constant-jerk phases
 _SWITCH_POINTS = 24  # samples of the second half of a motion searched for the blend start
@@ -340,7 +340,7 @@ def _iir(sources, start, target, t_end: float, kind: str, length: float, tol: fl
     out = np.flatnonzero(dev > tol)
     k = int(out[-1]) if out.size else 0
     if k + 1 >= n:
-        raise ValueError("the setpoint filter does not settle within its tail")
+        raise PlanningError("the setpoint filter does not settle within its tail")
     frac = (dev[k] - tol) / (dev[k] - dev[k + 1])
     duration = float(tf[k] + frac * step)
     m = int(np.floor(duration / step + 1e-9))
@@ -430,7 +430,7 @@ class _Planner:
     @staticmethod
     def _check(result, n: int) -> None:
         if result not in (ruckig.Result.Working, ruckig.Result.Finished):
-            raise ValueError(f"ruckig cannot plan PTP segment {n + 1}: {result}")
+            raise PlanningError(f"ruckig cannot plan PTP segment {n + 1}: {result}")
 
 
 # ---------------------------------------------------------------- the model

@@ -26,22 +26,28 @@ turns into energy.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy.optimize import minimize
 
-from ..motion.base import EXACT_STOP, VIA_APPROX, Approximation, PtpSegment
+from ..motion.base import EXACT_STOP, VIA_APPROX, Approximation, PlanningError, PtpSegment
 from ..motion.trajectory import midpoint
 from .evaluate import motion_energies, motion_energy, run_and_evaluate
-from .limits import DeviationLimit, TimeBudget, first_breach, standard_limits, worst_margins
+from .limits import (
+    DeviationLimit,
+    MotionEvaluation,
+    TimeBudget,
+    first_breach,
+    standard_limits,
+    worst_margins,
+)
 from .result import OptimizationResult, Status
 
 LINE_STEPS = (1.0, 0.6, 0.3)  # first steps along each direction (share of the polynomial optimum)
 GOLDEN_STEPS = 2
 MAX_EVALUATIONS = 80  # executed motions per optimised move (line searches, SQP, pattern search)
 SLOW_VIA_EVALUATIONS = 120  # ... when the via's VEL/ACC are variables too
-POLISH = "slsqp"
 FD_STEP = 0.01
 SQP_ITERATIONS = 8
 PATTERN_STEP = 0.04  # first compass-search step, share of each variable's interval
@@ -74,15 +80,82 @@ class MoveSpec:
         return [PtpSegment(np.asarray(via, float), via_vel, via_acc, self.via_approx), *self.original(end)]
 
 
+@dataclass(frozen=True)
+class SearchSettings:
+    """How one move is searched: the time budget, the limits, the evaluation budget (cli.md names).
+
+    ``slow_via`` (default: when there is slack) lets the via's PDAT lower VEL/ACC;
+    ``max_evaluations`` defaults to :data:`MAX_EVALUATIONS` (more with a slow via: two more
+    variables); ``deviation`` reports the written via's TCP deviation.
+    """
+
+    step: float = 0.004
+    energy_model: str = "dc-bus"
+    time_tolerance: float = DEFAULT_TOLERANCE
+    slack_s: float = 0.0
+    slow_via: bool | None = None
+    max_deviation_mm: float | None = None
+    tool: object = None
+    extra_limits: tuple = ()
+    speed_limits: bool = True
+    accel_limits: bool = True
+    torque_limits: bool = True
+    max_evaluations: int | None = None
+    warm_start: bool = True
+    deviation: bool = True
+
+    @property
+    def slows_via(self) -> bool:
+        return self.slack_s > 0 if self.slow_via is None else bool(self.slow_via)
+
+    @property
+    def evaluation_budget(self) -> int:
+        if self.max_evaluations is not None:
+            return self.max_evaluations
+        return SLOW_VIA_EVALUATIONS if self.slows_via else MAX_EVALUATIONS
+
+    @property
+    def search_step(self) -> float:
+        return SEARCH_STEP_FACTOR * self.step
+
+
+@dataclass(frozen=True)
+class ModelCase:
+    """One motion model the via must hold on (a controller variant): its dynamics and motion."""
+
+    name: str
+    dyn: object
+    motion: object
+
+
 @dataclass
 class _Shared:
-    """What the solve at the original's time (seeding one with slack) shares with it: the
-    original program's evaluations on the fine and on the search grid, and the polynomial
-    optimum (the search directions' hint) per duration. Each is computed once per move."""
+    """What the solve at the original's time (seeding one with slack) shares with it: per model
+    case the original program's evaluations on the fine and on the search grid, and the
+    polynomial optimum (the search directions' hint) per duration. Each is computed once per move."""
 
-    fine: object = None
-    coarse: object = None
+    fine: dict = field(default_factory=dict)
+    coarse: dict = field(default_factory=dict)
     hints: dict = field(default_factory=dict)
+
+
+@dataclass
+class _Case:
+    """A model case with what the search needs of it: the original's evaluations and energy,
+    its limits (the time budget last) and its deviation limit."""
+
+    case: ModelCase
+    fine: MotionEvaluation
+    coarse: MotionEvaluation
+    e0: float  # the original's energy on the search grid [J]
+    robot: list  # the robot's own limits and the extra ones (what the original must keep)
+    limits: list  # ... with the deviation limit and the time budget
+    dev_limit: object
+    budget: TimeBudget
+
+
+class _BudgetSpent(Exception):  # noqa: N818 - a control-flow signal, never shown
+    """Raised inside the SQP polish when the evaluation budget is spent (ends it)."""
 
 
 def time_budget(duration_before_s: float, time_tolerance: float = DEFAULT_TOLERANCE,
@@ -99,319 +172,362 @@ def via_box(desc, start, end):
     return mid, np.maximum(mid - half, desc.axis_min_deg), np.minimum(mid + half, desc.axis_max_deg)
 
 
-def optimize_executed(
-    dyn,
-    motion,
-    start_deg,
-    end_deg,
-    spec: MoveSpec = MoveSpec(),
-    step: float = 0.004,
-    energy_model: str = "dc-bus",
-    time_tolerance: float = DEFAULT_TOLERANCE,
-    slack_s: float = 0.0,
-    slow_via: bool | None = None,
-    max_deviation_mm: float | None = None,
-    tool=None,
-    extra_limits=(),
-    speed_limits: bool = True,
-    accel_limits: bool = True,
-    torque_limits: bool = True,
-    max_evaluations: int | None = None,
-    warm_start: bool = True,
-    deviation: bool = True,
-    seeds=(),
-    written=None,
-    original=None,
-    _shared: _Shared | None = None,
-) -> OptimizationResult:
+def optimize_executed(dyn, motion, start_deg, end_deg, spec: MoveSpec = MoveSpec(), *, seeds=(),
+                      written=None, original=None, cases=None, _shared: _Shared | None = None,
+                      **settings) -> OptimizationResult:
     """The energy-optimal via of start -> end [controller deg] as ``motion`` executes it.
 
-    ``slow_via`` (default: when there is slack) lets the via's PDAT lower VEL/ACC; the budget is
-    :func:`time_budget`. ``max_evaluations`` defaults to :data:`MAX_EVALUATIONS` (more with a
-    slow via: two more variables). ``seeds`` are
-    (via, VEL %, ACC %) tried first (e.g. the optimum at a smaller budget). ``written(mid, via,
-    vel, acc)`` gives a candidate as the program will hold it (rounded): candidates are confirmed
-    on the fine grid in that form (:func:`krlopt.safety.as_written`). ``original``: the original
-    program already evaluated on the fine grid (``run_and_evaluate(dyn, motion, start,
-    spec.original(end), tool, step)``, e.g. for the cell's check), used instead of running it again;
-    the result carries it as ``original``.
+    ``settings`` are :class:`SearchSettings` fields; the budget is :func:`time_budget`. ``seeds``
+    are (via, VEL %, ACC %) tried first (e.g. the optimum at a smaller budget). ``written(mid,
+    via, vel, acc)`` gives a candidate as the program will hold it (rounded): candidates are
+    confirmed on the fine grid in that form (:func:`krlopt.safety.as_written`). ``original``: the
+    original program already evaluated on the fine grid (``run_and_evaluate(dyn, motion, start,
+    spec.original(end), tool, step)``, e.g. for the cell's check), used instead of running it
+    again; the result carries it as ``original``. ``cases`` (default: ``dyn`` and ``motion``
+    alone) are the :class:`ModelCase` the via must hold on, the first the nominal one.
     """
-    t0 = time.perf_counter()
-    desc = dyn.desc
-    start, end = np.asarray(start_deg, float), np.asarray(end_deg, float)
-    slow_via = slack_s > 0 if slow_via is None else bool(slow_via)
-    if max_evaluations is None:
-        max_evaluations = SLOW_VIA_EVALUATIONS if slow_via else MAX_EVALUATIONS
-    shared = _Shared() if _shared is None else _shared
-    if original is not None and shared.fine is None:
-        _check_original(original, start, end, step)
-        shared.fine = original
-    # executed motions counted against the budget, those of them taken from ``shared`` (counted
-    # all the same: the search does not depend on who ran the original), and the seeding solve's
-    run_count, reused, seeded = [0], [0], [0]
+    cases = [ModelCase(getattr(motion, "name", "controller"), dyn, motion)] if cases is None else list(cases)
+    search = ViaSearch(cases, start_deg, end_deg, spec, SearchSettings(**settings), seeds=seeds,
+                       written=written, shared=_shared)
+    if original is not None and 0 not in search.shared.fine:
+        _check_original(original, search.start, search.end, search.settings.step)
+        search.shared.fine[0] = original
+    return search.solve()
 
-    def run(segments, at=SEARCH_STEP_FACTOR * step):
-        run_count[0] += 1
-        return run_and_evaluate(dyn, motion, start, segments, tool, at)
 
-    def run_original(which, at):
-        if getattr(shared, which) is None:
-            setattr(shared, which, run(spec.original(end), at))
+class ViaSearch:
+    """The derivative-free search for one move over a list of model cases (module docstring).
+
+    A candidate x in [0, 1]^n (the free axes in the via box, then with a slow via the PDAT's
+    VEL/ACC shares) is run on every case; it is feasible when it keeps every case's limits,
+    and its objective is the nominal's energy with one case, else the nominal original's
+    energy minus the smallest saving over the cases (max-min). ``count`` is the evaluation
+    budget's counter (one per candidate or original run, reused originals included: the
+    search does not depend on who ran them).
+    """
+
+    def __init__(self, cases, start_deg, end_deg, spec: MoveSpec, settings: SearchSettings, seeds=(),
+                 written=None, shared: _Shared | None = None):
+        self.cases, self.spec, self.settings = list(cases), spec, settings
+        self.start, self.end = np.asarray(start_deg, float), np.asarray(end_deg, float)
+        self.seeds, self.written = list(seeds), written
+        self.shared = _Shared() if shared is None else shared
+        self.slow_via = settings.slows_via
+        self.max_evaluations = settings.evaluation_budget
+        self.count = self.reused = self.seeded = 0
+        self.memo: dict[bytes, tuple[float, np.ndarray]] = {}
+        self.best_x, self.best_e = None, np.inf
+        self.found: list[tuple[float, bytes]] = []  # feasible points better than the original (search grid)
+        desc = self.cases[0].dyn.desc
+        self.mid, self.lower, self.upper = via_box(desc, self.start, self.end)
+        self.free = self.upper - self.lower > 1e-9
+        self.n_axes = int(self.free.sum())
+
+    # ------------------------------------------------------------ running motions
+
+    def run(self, case: ModelCase, segments, at):
+        self.count += 1
+        return run_and_evaluate(case.dyn, case.motion, self.start, segments, self.settings.tool, at)
+
+    def _original(self, k, which, at):
+        store = getattr(self.shared, which)
+        if k not in store:
+            store[k] = self.run(self.cases[k], self.spec.original(self.end), at)
         else:
-            run_count[0] += 1
-            reused[0] += 1
-        return getattr(shared, which)
+            self.count += 1
+            self.reused += 1
+        return store[k]
 
-    fine0 = run_original("fine", step)  # what is reported; the search runs on a coarser grid
-    ev0 = run_original("coarse", SEARCH_STEP_FACTOR * step)
-    e0 = motion_energy(ev0, energy_model)
-    d0 = fine0.motion.duration_s
-    robot = standard_limits(desc, speed_limits, accel_limits, torque_limits)
-    dev_limit = DeviationLimit(desc, fine0.motion.q, max_deviation_mm, tool) if max_deviation_mm else None
-    budget = TimeBudget(time_budget(d0, time_tolerance, slack_s))
-    limits = robot + ([dev_limit] if dev_limit else []) + list(extra_limits) + [budget]
-    mid, lower, upper = via_box(desc, start, end)
-    free = upper - lower > 1e-9
-    n_axes = int(free.sum())
-    low_share = MIN_VIA_PERCENT / 100.0
+    def _prepare(self, k) -> _Case:
+        s, case = self.settings, self.cases[k]
+        fine = self._original(k, "fine", s.step)  # what is reported; the search runs on a coarser grid
+        coarse = self._original(k, "coarse", s.search_step)
+        desc = case.dyn.desc
+        robot = standard_limits(desc, s.speed_limits, s.accel_limits, s.torque_limits) + list(s.extra_limits)
+        dev = DeviationLimit(desc, fine.motion.q, s.max_deviation_mm, s.tool) if s.max_deviation_mm else None
+        budget = TimeBudget(time_budget(fine.motion.duration_s, s.time_tolerance, s.slack_s))
+        return _Case(case, fine, coarse, motion_energy(coarse, s.energy_model),
+                     robot, robot + ([dev] if dev else []) + [budget], dev, budget)
 
-    def decode(x):
+    # ------------------------------------------------------------ the variables
+
+    def decode(self, x):
         x = np.clip(np.asarray(x, float), 0.0, 1.0)
-        via = mid.copy()
-        via[free] = lower[free] + x[:n_axes] * (upper - lower)[free]
-        if not slow_via:
-            return via, spec.vel_percent, spec.acc_percent
-        share = low_share + (1.0 - low_share) * x[n_axes:]
-        return via, spec.vel_percent * share[0], spec.acc_percent * share[1]
+        via = self.mid.copy()
+        free, lower, upper = self.free, self.lower, self.upper
+        via[free] = lower[free] + x[:self.n_axes] * (upper - lower)[free]
+        if not self.slow_via:
+            return via, self.spec.vel_percent, self.spec.acc_percent
+        low = MIN_VIA_PERCENT / 100.0
+        share = low + (1.0 - low) * x[self.n_axes:]
+        return via, self.spec.vel_percent * share[0], self.spec.acc_percent * share[1]
 
-    def encode(via, vel_share=1.0, acc_share=1.0):
-        width = np.where(free, upper - lower, 1.0)
-        x = ((np.asarray(via, float) - lower) / width)[free]
-        if slow_via:
-            shares = (np.array([vel_share, acc_share]) - low_share) / (1 - low_share)
-            x = np.concatenate([x, shares])
+    def encode(self, via, vel_share=1.0, acc_share=1.0):
+        width = np.where(self.free, self.upper - self.lower, 1.0)
+        x = ((np.asarray(via, float) - self.lower) / width)[self.free]
+        if self.slow_via:
+            low = MIN_VIA_PERCENT / 100.0
+            x = np.concatenate([x, (np.array([vel_share, acc_share]) - low) / (1 - low)])
         return np.clip(x, 0.0, 1.0)
 
-    memo: dict[bytes, tuple[float, np.ndarray, object]] = {}
-    best = {"x": None, "e": e0}
-    found: list[tuple[float, bytes]] = []  # feasible points better than the original (search grid)
+    # ------------------------------------------------------------ candidates
 
-    def point(x):
-        """(energy, worst margins) at x, cached; the best feasible point is kept."""
+    def _objective(self, energies) -> float:
+        if len(energies) == 1:
+            return energies[0]
+        return self.prepared[0].e0 + max(e - c.e0 for e, c in zip(energies, self.prepared, strict=True))
+
+    def point(self, x):
+        """(objective, worst margins) at x, cached; the best feasible point is kept."""
         x = np.clip(np.asarray(x, float), 0.0, 1.0)
         key = x.tobytes()
-        if key not in memo:
-            via, vel, acc = decode(x)
-            try:
-                ev = run(spec.rewritten(via, end, vel, acc))
-                e, m = motion_energy(ev, energy_model), worst_margins(ev, limits)
-            except Exception:  # noqa: BLE001 - a motion the model cannot plan is no candidate
-                e, m = np.inf, np.full(len(limits), -1.0)
+        if key not in self.memo:
+            via, vel, acc = self.decode(x)
+            segments = self.spec.rewritten(via, self.end, vel, acc)
+            energies, margins = [], []
+            for c in self.prepared:
+                try:
+                    ev = self.run(c.case, segments, self.settings.search_step)
+                except PlanningError:  # a motion the model cannot plan is no candidate
+                    energies, margins = [np.inf], [np.full(len(c.limits), -1.0)]
+                    break
+                energies.append(motion_energy(ev, self.settings.energy_model))
+                margins.append(worst_margins(ev, c.limits))
+            e, m = self._objective(energies), np.concatenate(margins)
             if not np.all(np.isfinite(m)) or not np.isfinite(e):
-                e, m = np.inf, np.full(len(limits), -1.0)
-            memo[key] = (e, m, None)
-            if m.min() >= 0.0 and e < e0:
-                found.append((e, key))
-            if m.min() >= 0.0 and e < best["e"]:
-                best.update(x=x.copy(), e=e)
-        e, m, _ = memo[key]
-        return e, m
+                e, m = np.inf, np.full(len(m), -1.0)
+            self.memo[key] = (e, m)
+            if m.min() >= 0.0 and e < self.prepared[0].e0:
+                self.found.append((e, key))
+            if m.min() >= 0.0 and e < self.best_e:
+                self.best_x, self.best_e = x.copy(), e
+        return self.memo[key]
 
-    def confirmed():
-        """The best search points re-run on the fine grid: the first that keeps every limit there
-        and beats the original, as (via, vel, acc, evaluation), or None."""
-        e_fine = motion_energy(fine0, energy_model)
-        for _, key in sorted(found)[:FINE_TRIES]:
-            via, vel, acc = decode(np.frombuffer(key))
-            if written is not None:
-                via, w_vel, w_acc = written(mid, via, vel if slow_via else None, acc if slow_via else None)
+    def confirmed(self):
+        """The best search points re-run on the fine grid: the first that keeps every limit of
+        every case there and beats the original in each, as (via, vel, acc, [evaluation per
+        case]), or None."""
+        spec = self.spec
+        for _, key in sorted(self.found)[:FINE_TRIES]:
+            via, vel, acc = self.decode(np.frombuffer(key))
+            if self.written is not None:
+                via, w_vel, w_acc = self.written(self.mid, via, vel if self.slow_via else None,
+                                                 acc if self.slow_via else None)
                 vel = spec.vel_percent if w_vel is None else w_vel
                 acc = spec.acc_percent if w_acc is None else w_acc
-            try:
-                ev = run(spec.rewritten(via, end, vel, acc), step)
-            except Exception:  # noqa: BLE001
-                continue
-            if first_breach(ev, limits) is None and motion_energy(ev, energy_model) < e_fine:
-                return via, vel, acc, ev
+            evs = self._holds_on_fine_grid(spec.rewritten(via, self.end, vel, acc))
+            if evs is not None:
+                return via, vel, acc, evs
         return None
 
-    def finish(status, message, iterations=0, starts=0):
-        chosen = confirmed() if status == Status.OPTIMIZED else None
+    def _holds_on_fine_grid(self, segments):
+        evs = []
+        for c in self.prepared:
+            try:
+                ev = self.run(c.case, segments, self.settings.step)
+            except PlanningError:
+                return None
+            model = self.settings.energy_model
+            saves = motion_energy(ev, model) < motion_energy(c.fine, model)
+            if first_breach(ev, c.limits) is not None or not saves:
+                return None
+            evs.append(ev)
+        return evs
+
+    # ------------------------------------------------------------ the search
+
+    def solve(self) -> OptimizationResult:
+        t0 = time.perf_counter()
+        self.prepared = [self._prepare(k) for k in range(len(self.cases))]
+        self.best_e = self.prepared[0].e0
+        nominal = self.prepared[0]
+        broken = first_breach(nominal.fine, nominal.robot)
+        if broken:
+            return self._finish(t0, Status.INFEASIBLE_START,
+                                f"the original move already breaks a limit: {broken}")
+        if self.settings.energy_model != "regen" and nominal.e0 <= 0.0:
+            return self._finish(t0, Status.NO_IMPROVEMENT, "the original move needs no energy")
+        if self.n_axes == 0:
+            return self._finish(t0, Status.NO_IMPROVEMENT,
+                                "start and end coincide: no via point can change the move")
+        iterations, starts = self._search()
+        if self.found:
+            return self._finish(t0, Status.OPTIMIZED, "derivative-free search on the executed motion",
+                                iterations, starts)
+        return self._finish(t0, Status.NO_IMPROVEMENT, "no via point beats the original move within its "
+                            "limits and time budget", iterations, starts)
+
+    def _search(self) -> tuple[int, int]:
+        s, spec = self.settings, self.spec
+        x_mid = self.encode(self.mid)
+        seeds = self.seeds
+        if s.slack_s > 0 and not seeds and s.warm_start:  # the optimum at the original's time seeds it
+            tight = ViaSearch(self.cases, self.start, self.end, spec,
+                              replace(s, slack_s=0.0, slow_via=False, max_evaluations=None, deviation=False),
+                              shared=self.shared).solve()
+            self.seeded = tight.evaluations
+            base = [tight.via_deg] if tight.status == Status.OPTIMIZED else []
+            # the via slowed to a few VEL levels: which of them pays depends on the move (multi-start)
+            seeds = [(via, spec.vel_percent * share, spec.acc_percent)
+                     for via in base + [self.mid] for share in SEED_VEL_SHARES]
+        directions = []
+        if s.warm_start:  # the polynomial at the original's time, and at the budget when there is slack
+            d0, budget = self.prepared[0].fine.motion.duration_s, self.prepared[0].budget.max_duration_s
+            for duration in ((d0, budget) if s.slack_s > 0 else (d0,)):
+                if duration not in self.shared.hints:
+                    self.shared.hints[duration] = _warm_hint(self.cases[0].dyn, self.start, self.end,
+                                                             duration, spec, s)
+                directions += _warm_directions(self.shared.hints[duration], self.start, self.end, self.encode,
+                                               x_mid)
+        if not directions:  # no polynomial hint: the axes one by one towards both bounds
+            eye = np.eye(len(x_mid))
+            directions = [eye[j] * sign * 0.5 for j in range(self.n_axes) for sign in (1, -1)][:6]
+        for via, vel, acc in seeds:
+            if self.slow_via or (abs(vel - spec.vel_percent) < 1e-9 and abs(acc - spec.acc_percent) < 1e-9):
+                self.point(self.encode(via, vel / spec.vel_percent, acc / spec.acc_percent))
+        starts = 0
+        for direction in directions:
+            if self.spent():
+                break
+            starts += 1
+            self._line_search(x_mid, direction)
+        if self.slow_via:  # with slack, slowing the via's PDAT is a direction of its own, from the best point
+            slow = np.zeros_like(x_mid)
+            slow[self.n_axes:] = -1.0
+            self._line_search(self.best_x if self.best_x is not None else x_mid, slow)
+        iterations = self._smoothed_sqp(x_mid)
+        iterations += self._pattern_search(x_mid)
+        return iterations, starts
+
+    def spent(self) -> bool:
+        return self.count >= self.max_evaluations
+
+    def _finish(self, t0, status, message, iterations=0, starts=0):
+        chosen = self.confirmed() if status == Status.OPTIMIZED else None
         if chosen is None:
-            via, vel, acc, ev = mid, spec.vel_percent, spec.acc_percent, fine0
+            via, vel, acc = self.mid, self.spec.vel_percent, self.spec.acc_percent
+            evs = [c.fine for c in self.prepared]
             if status == Status.OPTIMIZED:
                 status = Status.NO_IMPROVEMENT
                 message = "no via point beats the original move within its limits on the fine grid"
         else:
-            via, vel, acc, ev = chosen
-        evaluations = run_count[0] - reused[0] + seeded[0]
-        return _result(status, message, energy_model, desc, fine0, ev, via, mid, dev_limit, iterations,
-                       evaluations, time.perf_counter() - t0, starts, motion, vel, acc, deviation, tool)
+            via, vel, acc, evs = chosen
+        evaluations = self.count - self.reused + self.seeded
+        c = self.prepared[0]
+        s = self.settings
+        return _result(status, message, s.energy_model, c.case.dyn.desc, c.fine, evs[0], via, self.mid,
+                       c.dev_limit, iterations, evaluations, time.perf_counter() - t0, starts, c.case.motion,
+                       vel, acc, s.deviation, s.tool)
 
-    broken = first_breach(fine0, robot + list(extra_limits))
-    if broken:
-        return finish(Status.INFEASIBLE_START, f"the original move already breaks a limit: {broken}")
-    if energy_model != "regen" and e0 <= 0.0:
-        return finish(Status.NO_IMPROVEMENT, "the original move needs no energy")
-    if n_axes == 0:
-        return finish(Status.NO_IMPROVEMENT, "start and end coincide: no via point can change the move")
+    def _line_search(self, x0, direction):
+        """Best feasible step along x0 + s * direction: the LINE_STEPS, then golden sections."""
+        results = []
+        for step in LINE_STEPS:
+            if self.spent():
+                return
+            e, m = self.point(x0 + step * direction)
+            results.append((step, e, m.min() >= 0))
+        feasible = [(e, step) for step, e, ok in results if ok]
+        if not feasible:
+            lo, hi = 0.0, min(LINE_STEPS)
+        else:
+            _, s_best = min(feasible)
+            steps = sorted({0.0, *LINE_STEPS})
+            k = steps.index(s_best)
+            lo, hi = steps[max(k - 1, 0)], steps[min(k + 1, len(steps) - 1)]
+            if hi == s_best:  # the best is the longest step tried: nothing beyond it is searched
+                lo = s_best - 0.5 * (s_best - lo)
+        g = (np.sqrt(5) - 1) / 2
+        for _ in range(GOLDEN_STEPS):
+            if self.spent() or hi - lo < 1e-3:
+                return
+            a, b = hi - g * (hi - lo), lo + g * (hi - lo)
+            fa = _penalised(self.point(x0 + a * direction))
+            fb = _penalised(self.point(x0 + b * direction))
+            lo, hi = (lo, b) if fa <= fb else (a, hi)
 
-    x_mid = encode(mid)
-    if slack_s > 0 and not seeds and warm_start:  # the optimum at the original's time seeds it
-        tight = optimize_executed(dyn, motion, start, end, spec, step, energy_model, time_tolerance, 0.0,
-                                  False, max_deviation_mm, tool, extra_limits, speed_limits, accel_limits,
-                                  torque_limits, deviation=False, _shared=shared)
-        seeded[0] = tight.evaluations
-        base = [tight.via_deg] if tight.status == Status.OPTIMIZED else []
-        # the via slowed to a few VEL levels: which of them pays depends on the move (multi-start)
-        seeds = [(via, spec.vel_percent * share, spec.acc_percent)
-                 for via in base + [mid] for share in SEED_VEL_SHARES]
-    directions = []
-    if warm_start:  # the polynomial at the original's time, and at the budget when there is slack
-        for duration in ((d0, budget.max_duration_s) if slack_s > 0 else (d0,)):
-            if duration not in shared.hints:
-                shared.hints[duration] = _warm_hint(dyn, start, end, duration, spec, step, energy_model,
-                                                    speed_limits, accel_limits, torque_limits)
-            directions += _warm_directions(shared.hints[duration], start, end, encode, x_mid)
-    if not directions:  # no polynomial hint: the axes one by one towards both bounds
-        directions = [np.eye(len(x_mid))[j] * s * 0.5 for j in range(n_axes) for s in (1, -1)][:6]
-    for via, vel, acc in seeds:
-        if slow_via or (abs(vel - spec.vel_percent) < 1e-9 and abs(acc - spec.acc_percent) < 1e-9):
-            point(encode(via, vel / spec.vel_percent, acc / spec.acc_percent))
-    starts = 0
-    for direction in directions:
-        if run_count[0] >= max_evaluations:
-            break
-        starts += 1
-        _line_search(point, x_mid, direction, max_evaluations, run_count)
-    if slow_via:  # with slack, slowing the via's PDAT is a direction of its own, from the best point
-        slow = np.zeros_like(x_mid)
-        slow[n_axes:] = -1.0
-        _line_search(point, best["x"] if best["x"] is not None else x_mid, slow, max_evaluations, run_count)
+    def _smoothed_sqp(self, x_mid) -> int:
+        """SLSQP on forward differences with a wide step (FD_STEP of each interval: it smooths the
+        kinks of the blend switch), the limits' worst margins as constraints, from the best point."""
+        x0 = self.best_x if self.best_x is not None else x_mid
+        n = len(x0)
+        scale = 1.0 / max(abs(self.prepared[0].e0), 1.0)
+        point = self.point
 
-    iterations = 0
-    if POLISH == "slsqp":
-        iterations = _smoothed_sqp(point, best, x_mid, max_evaluations, run_count, e0)
-    iterations += _pattern_search(point, best, x_mid, max_evaluations, run_count)
-    if found:
-        return finish(Status.OPTIMIZED, "derivative-free search on the executed motion", iterations, starts)
-    return finish(Status.NO_IMPROVEMENT, "no via point beats the original move within its limits and time "
-                  "budget", iterations, starts)
+        def fd(x):
+            x = np.clip(np.asarray(x, float), 0.0, 1.0)
+            e, m = point(x)
+            steps = np.where(x + FD_STEP <= 1.0, FD_STEP, -FD_STEP)
+            ge, gm = np.zeros(n), np.zeros((len(m), n))
+            for j in range(n):
+                xj = x.copy()
+                xj[j] += steps[j]
+                ej, mj = point(xj)
+                ge[j] = (ej - e) / steps[j] if np.isfinite(ej) and np.isfinite(e) else 0.0
+                gm[:, j] = (mj - m) / steps[j]
+            return e, m, ge, gm
 
+        def guard():
+            if self.spent():
+                raise _BudgetSpent
 
-def _line_search(point, x0, direction, max_evaluations, run_count):
-    """Best feasible step along x0 + s * direction: the LINE_STEPS, then golden sections."""
-    results = []
-    for s in LINE_STEPS:
-        if run_count[0] >= max_evaluations:
-            return
-        e, m = point(x0 + s * direction)
-        results.append((s, e, m.min() >= 0))
-    feasible = [(e, s) for s, e, ok in results if ok]
-    if not feasible:
-        lo, hi = 0.0, min(LINE_STEPS)
-    else:
-        _, s_best = min(feasible)
-        steps = sorted({0.0, *LINE_STEPS})
-        k = steps.index(s_best)
-        lo, hi = steps[max(k - 1, 0)], steps[min(k + 1, len(steps) - 1)]
-        if hi == s_best:  # the best is the longest step tried: nothing beyond it is searched
-            lo = s_best - 0.5 * (s_best - lo)
-    g = (np.sqrt(5) - 1) / 2
-    for _ in range(GOLDEN_STEPS):
-        if run_count[0] >= max_evaluations or hi - lo < 1e-3:
-            return
-        a, b = hi - g * (hi - lo), lo + g * (hi - lo)
-        fa = _penalised(point(x0 + a * direction))
-        fb = _penalised(point(x0 + b * direction))
-        lo, hi = (lo, b) if fa <= fb else (a, hi)
+        gradients = [0]
 
+        def f(x):
+            guard()
+            return point(x)[0] * scale
 
-def _smoothed_sqp(point, best, x_mid, max_evaluations, run_count, e0) -> int:
-    """SLSQP on forward differences with a wide step (FD_STEP of each interval: it smooths the
-    kinks of the blend switch), the limits' worst margins as constraints, from the best point."""
-    x0 = best["x"] if best["x"] is not None else x_mid
-    n = len(x0)
-    scale = 1.0 / max(abs(e0), 1.0)
+        def g(x):
+            guard()
+            gradients[0] += 1
+            return fd(x)[2] * scale
 
-    def fd(x):
-        x = np.clip(np.asarray(x, float), 0.0, 1.0)
-        e, m = point(x)
-        steps = np.where(x + FD_STEP <= 1.0, FD_STEP, -FD_STEP)
-        ge, gm = np.zeros(n), np.zeros((len(m), n))
-        for j in range(n):
-            xj = x.copy()
-            xj[j] += steps[j]
-            ej, mj = point(xj)
-            ge[j] = (ej - e) / steps[j] if np.isfinite(ej) and np.isfinite(e) else 0.0
-            gm[:, j] = (mj - m) / steps[j]
-        return e, m, ge, gm
+        def c(x):
+            guard()
+            return point(x)[1]
 
-    class Budget(Exception):
-        pass
+        def cj(x):
+            guard()
+            return fd(x)[3]
 
-    def guard():
-        if run_count[0] >= max_evaluations:
-            raise Budget
+        try:
+            res = minimize(f, x0, jac=g, method="SLSQP", bounds=[(0.0, 1.0)] * n,
+                           constraints=[{"type": "ineq", "fun": c, "jac": cj}],
+                           options={"maxiter": SQP_ITERATIONS, "ftol": 1e-6})
+            return int(res.nit)
+        except _BudgetSpent:  # the evaluation budget ends the polish: its best point is kept
+            return gradients[0]
 
-    def f(x):
-        guard()
-        return point(x)[0] * scale
-
-    gradients = [0]
-
-    def g(x):
-        guard()
-        gradients[0] += 1
-        return fd(x)[2] * scale
-
-    def c(x):
-        guard()
-        return point(x)[1]
-
-    def cj(x):
-        guard()
-        return fd(x)[3]
-
-    try:
-        res = minimize(f, x0, jac=g, method="SLSQP", bounds=[(0.0, 1.0)] * n,
-                       constraints=[{"type": "ineq", "fun": c, "jac": cj}],
-                       options={"maxiter": SQP_ITERATIONS, "ftol": 1e-6})
-        return int(res.nit)
-    except Budget:  # the evaluation budget ends the polish: its best point is kept by ``point``
-        return gradients[0]
-
-
-def _pattern_search(point, best, x_mid, max_evaluations, run_count, step: float = PATTERN_STEP) -> int:
-    """Compass search from the best feasible point: each variable +- step, a success is kept
-    (and tried again at twice the step), a sweep without one halves the step. Returns sweeps."""
-    x = best["x"] if best["x"] is not None else x_mid
-    e = best["e"] if best["x"] is not None else _penalised(point(x))
-    sweeps = 0
-    while run_count[0] < max_evaluations and step > PATTERN_MIN_STEP:
-        sweeps += 1
-        improved = False
-        for j in range(len(x)):
-            for sign in (1.0, -1.0):
-                if run_count[0] >= max_evaluations:
-                    return sweeps
-                trial = x.copy()
-                trial[j] = np.clip(trial[j] + sign * step, 0.0, 1.0)
-                if trial[j] == x[j]:
-                    continue
-                value = _penalised(point(trial))
-                if value < e:
-                    x, e, improved = trial, value, True
-                    far = x.copy()
-                    far[j] = np.clip(far[j] + sign * step, 0.0, 1.0)
-                    if run_count[0] < max_evaluations and far[j] != x[j]:
-                        value = _penalised(point(far))
-                        if value < e:
-                            x, e = far, value
-                    break
-        if not improved:
-            step *= 0.5
-    return sweeps
+    def _pattern_search(self, x_mid, step: float = PATTERN_STEP) -> int:
+        """Compass search from the best feasible point: each variable +- step, a success is kept
+        (and tried again at twice the step), a sweep without one halves the step. Returns sweeps."""
+        x = self.best_x if self.best_x is not None else x_mid
+        e = self.best_e if self.best_x is not None else _penalised(self.point(x))
+        sweeps = 0
+        while not self.spent() and step > PATTERN_MIN_STEP:
+            sweeps += 1
+            improved = False
+            for j in range(len(x)):
+                for sign in (1.0, -1.0):
+                    if self.spent():
+                        return sweeps
+                    trial = x.copy()
+                    trial[j] = np.clip(trial[j] + sign * step, 0.0, 1.0)
+                    if trial[j] == x[j]:
+                        continue
+                    value = _penalised(self.point(trial))
+                    if value < e:
+                        x, e, improved = trial, value, True
+                        far = x.copy()
+                        far[j] = np.clip(far[j] + sign * step, 0.0, 1.0)
+                        if not self.spent() and far[j] != x[j]:
+                            value = _penalised(self.point(far))
+                            if value < e:
+                                x, e = far, value
+                        break
+            if not improved:
+                step *= 0.5
+        return sweeps
 
 
 def _penalised(em):
@@ -429,17 +545,17 @@ def _check_original(original, start, end, step) -> None:
                          f"on the {step * 1e3:g} ms grid")
 
 
-def _warm_hint(dyn, start, end, duration, spec, step, energy_model, speed_limits, accel_limits,
-               torque_limits):
+def _warm_hint(dyn, start, end, duration, spec, settings):
     """The polynomial optimum (6,) at ``duration`` (within the limits if it can, else without), or None."""
     from ..motion.energy import objective_model
     from .solve import optimize_via
 
     for limited in (True, False):
-        res = optimize_via(dyn, start, end, duration=duration, step=WARM_STEP_FACTOR * step,
-                           energy_model=objective_model(energy_model),
-                           vel_percent=spec.vel_percent, speed_limits=limited and speed_limits,
-                           accel_limits=limited and accel_limits, torque_limits=limited and torque_limits,
+        s = settings
+        res = optimize_via(dyn, start, end, duration=duration, step=WARM_STEP_FACTOR * s.step,
+                           energy_model=objective_model(s.energy_model),
+                           vel_percent=spec.vel_percent, speed_limits=limited and s.speed_limits,
+                           accel_limits=limited and s.accel_limits, torque_limits=limited and s.torque_limits,
                            deviation=False, starts=1, maxiter=50)
         if res.status == Status.OPTIMIZED:
             return np.asarray(res.via_deg, float)
