@@ -30,7 +30,7 @@ from .krl.flow import analyse_program
 from .krl.parse import parse_program
 from .motion.duration import estimate_duration
 from .motion.models import effective_motion, has_motion_data, motion_model
-from .motion.plausible import saving_notes
+from .motion.plausible import artefact_note, saving_notes
 from .motion.simulate import simulate_motion
 from .optimize.executed import MoveSpec, time_budget
 from .optimize.limits import path_deviation_mm
@@ -41,7 +41,12 @@ from .robot.payload import DefaultLoadWarning
 from .safety import as_written, check_written, unsafe_result
 from .selection import selected_motions
 
-SAVING_THRESHOLD_J = 0.5  # below this a via point is not worth writing
+# A via point is written only when it saves at least the larger of these. 5 J is what a move
+# draws in a few ms of holding power alone; 1 % of the move is below what the motion and
+# friction models resolve (the calibrated controller model misses measured durations and
+# energies by a few %): a smaller saving is a figure of the model, not of the robot.
+SAVING_THRESHOLD_J = 5.0
+SAVING_THRESHOLD_SHARE = 0.01
 AXES = tuple(f"a{i}" for i in range(1, 7))
 
 
@@ -243,17 +248,35 @@ def _optimise_resolved(program, motion, settings: Settings, record: MoveResult, 
         _fill_clearance(record, cell, desc, checked.q, ctx_end.tool)
     _fill_energies(record, result.energy_initial_j, checked.energies[settings.energy_model])
     record.speed_margin_min_deg_s = _round(written.speed_margin_min_deg_s, 3)
-    if not record.saving_j or record.saving_j < settings.min_saving_j:
-        record.status = "unchanged"
-        record.reason = f"no saving above {settings.min_saving_j} J: the original path is kept"
+    notes = saving_notes(before, checked, settings.energy_model)
+    why_not = _not_worth_writing(record, before, checked, settings)
+    if why_not:
+        record.status, record.via = "unchanged", None
+        record.reason = "; ".join([n for n in [note] if n] + [why_not])
+        record.energy_optimized_j, record.saving_j, record.saving_pct = record.energy_initial_j, 0.0, 0.0
         return None
     _fill_durations(record, result.duration_before_s, written.duration_s)
     record.status = "optimized"
-    record.reason = "; ".join([n for n in [note] if n] + saving_notes(before, checked, settings.energy_model))
+    record.reason = "; ".join([n for n in [note] if n] + notes)
     if written.vel_percent is not None or written.acc_percent is not None:
         record.notes.append(f"via PDAT VEL {written.vel_percent or spec.vel_percent:g} %, "
                             f"ACC {written.acc_percent or spec.acc_percent:g} % (slack {slack:g} s)")
     return via, written.vel_percent, written.acc_percent
+
+
+def _not_worth_writing(record: MoveResult, before, after, settings: Settings) -> str | None:
+    """Why the checked via point is not written (its saving is a model artefact, or below
+    ``--min-saving`` J and :data:`SAVING_THRESHOLD_SHARE` of the move), or None."""
+    saving = record.saving_j or 0.0
+    artefact = artefact_note(before, after, settings.energy_model)
+    if artefact:
+        return f"{artefact}: the original path is kept"
+    threshold = max(settings.min_saving_j, SAVING_THRESHOLD_SHARE * (record.energy_initial_j or 0.0))
+    if saving < threshold:
+        return (f"the via point saves {saving:.1f} J, below the {threshold:.1f} J worth writing "
+                f"(--min-saving {settings.min_saving_j:g} J, {100 * SAVING_THRESHOLD_SHARE:g} % of the "
+                "move): the original path is kept")
+    return None
 
 
 def _record_existing_via(program, via_motion, desc, dyn, start, end, model, spec, tool, settings,

@@ -7,7 +7,7 @@ from pathlib import Path
 import click
 
 from ..batch import run_batch
-from ..pipeline import Settings
+from ..pipeline import SAVING_THRESHOLD_J, SAVING_THRESHOLD_SHARE, Settings
 from ..report.moves import batch_document, moves_table
 from ..robot.description import load_robot
 from ._common import dynamics_options, finite, json_dumps, motion_options
@@ -34,6 +34,11 @@ from ._common import dynamics_options, finite, json_dumps, motion_options
               show_default=True, metavar="DEG", callback=finite,
               help="Keep via points and their motion this far inside the software limits a backup's "
                    "machine data give ($SOFTN_END/$SOFTP_END).")
+@click.option("--min-saving", "min_saving_j", type=click.FloatRange(min=0, max=1e6),
+              default=SAVING_THRESHOLD_J, show_default=True, metavar="J", callback=finite,
+              help="Write a via point only when it saves at least J, and at least "
+                   f"{100 * SAVING_THRESHOLD_SHARE:g} % of the move (a smaller saving is a figure of the "
+                   "model); a saving that is a model artefact at the grid is never written.")
 @click.option("--update", is_flag=True, help="Re-optimise via points krlopt wrote before, in place.")
 @click.option("--jobs", "n_jobs", type=click.IntRange(min=1), default=None,
               help="Worker processes [default: all cores].")
@@ -48,7 +53,8 @@ from ._common import dynamics_options, finite, json_dumps, motion_options
 @click.option("--format", "fmt", type=click.Choice(["table", "json"]), default="table", show_default=True)
 @click.option("--progress/--no-progress", default=True, help="Progress bar on stderr for long batches.")
 def command(paths, outdir, all_ptp, robot, inertia, model, energy_model, motion, time_tolerance, slack_s,
-            config_path, no_compensation, no_friction, max_deviation, adjust, soft_limit_margin, update,
+            config_path, no_compensation, no_friction, max_deviation, adjust, soft_limit_margin, min_saving_j,
+            update,
             n_jobs, scheduler, cell_path, report_path, dry_run, fmt, progress) -> None:
     """Insert an optimised via point before every flagged PTP move (or every PTP with --all-ptp).
 
@@ -75,7 +81,7 @@ def command(paths, outdir, all_ptp, robot, inertia, model, energy_model, motion,
                         max_deviation_mm=max_deviation,
                         adjust=adjust, cell=None if cell_path is None else str(cell_path),
                         soft_limit_margin_deg=soft_limit_margin, motion=motion,
-                        time_tolerance=time_tolerance, slack_s=slack_s)
+                        time_tolerance=time_tolerance, slack_s=slack_s, min_saving_j=min_saving_j)
     batch = run_batch(list(paths), outdir, settings, config=config_path, n_jobs=n_jobs,
                       scheduler=scheduler, report_path=report_path, progress=progress)
     if fmt == "json":

@@ -14,6 +14,37 @@ ARTEFACT_SHARE = 0.5  # a saving is an artefact when less than this share of it 
 FREE_J = 1.0  # a move "costs nothing" in a model below this [J]
 
 
+def is_artefact(before, after, model: str) -> bool:
+    """Whether the ``model`` saving of after against before is a model artefact: less than
+    :data:`ARTEFACT_SHARE` of it reaches the grid (the via point is then not worth writing)."""
+    if model == "grid" or "grid" not in before.energies:
+        return False
+    saving = before.energies[model] - after.energies[model]
+    grid_saving = before.energies["grid"] - after.energies["grid"]
+    return saving > FREE_J and grid_saving < ARTEFACT_SHARE * saving
+
+
+def artefact_note(before, after, model: str) -> str | None:
+    """The sentence when the ``model`` saving of after against before is a model artefact
+    (less than :data:`ARTEFACT_SHARE` of it reaches the grid: not worth writing), else None."""
+    if not is_artefact(before, after, model):
+        return None
+    saving = before.energies[model] - after.energies[model]
+    grid_saving = before.energies["grid"] - after.energies["grid"]
+    p0, p1 = before.grid_parts, after.grid_parts
+
+    def grew(*keys):
+        return sum(p1.get(k, 0.0) - p0.get(k, 0.0) for k in keys)
+
+    losses, burnt = grew("copper_j", "iron_j", "inverter_j"), grew("brake_resistor_j")
+    gap = 0.25 * (saving - grid_saving)  # a cause is named when it explains a fair part of the gap
+    why = [f"the drive losses grow by {losses:.0f} J"] if losses > max(FREE_J, gap) else []
+    if burnt > max(FREE_J, gap):
+        why.append(f"{burnt:.0f} J more is regenerated energy the drives cannot return (brake resistor)")
+    return (f"model artefact: the {saving:.0f} J {model} saving is {grid_saving:.0f} J at the grid"
+            + (f" ({'; '.join(why)})" if why else ""))
+
+
 def saving_notes(before, after, model: str) -> list[str]:
     """Sentences on the model artefacts the optimiser exploited (empty when there are none).
 
@@ -33,17 +64,7 @@ def saving_notes(before, after, model: str) -> list[str]:
         notes.append(f"the via point lets gravity drive the move ({e1:.0f} J {model}, a "
                      f"{100 * saving / e0:.0f} % saving); at the grid it still draws {g1:.0f} J, the saving "
                      f"there is {grid_saving:.0f} J ({100 * grid_saving / g0:.0f} %)")
-    if saving > FREE_J and grid_saving < ARTEFACT_SHARE * saving:
-        p0, p1 = before.grid_parts, after.grid_parts
-
-        def grew(*keys):
-            return sum(p1.get(k, 0.0) - p0.get(k, 0.0) for k in keys)
-
-        losses, burnt = grew("copper_j", "iron_j", "inverter_j"), grew("brake_resistor_j")
-        gap = 0.25 * (saving - grid_saving)  # a cause is named when it explains a fair part of the gap
-        why = [f"the drive losses grow by {losses:.0f} J"] if losses > max(FREE_J, gap) else []
-        if burnt > max(FREE_J, gap):
-            why.append(f"{burnt:.0f} J more is regenerated energy the drives cannot return (brake resistor)")
-        notes.append(f"model artefact: the {saving:.0f} J {model} saving is {grid_saving:.0f} J at the grid"
-                     + (f" ({'; '.join(why)})" if why else ""))
+    artefact = artefact_note(before, after, model)
+    if artefact:
+        notes.append(artefact)
     return notes

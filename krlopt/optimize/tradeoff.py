@@ -25,6 +25,8 @@ class TradeoffPoint:
     energy_original_j: float  # the original move's [J]
     via_deg: tuple[float, ...]
     status: str
+    via_vel_percent: float | None = None  # the via's PDAT (None: the move's own VEL/ACC)
+    via_acc_percent: float | None = None
 
     @property
     def saving_pct(self) -> float:
@@ -33,7 +35,8 @@ class TradeoffPoint:
     def to_dict(self) -> dict:
         return {"slack_s": self.slack_s, "duration_s": self.duration_s, "energy_j": self.energy_j,
                 "energy_original_j": self.energy_original_j, "saving_pct": self.saving_pct,
-                "via": list(self.via_deg), "status": self.status}
+                "via": list(self.via_deg), "status": self.status, "via_vel_percent": self.via_vel_percent,
+                "via_acc_percent": self.via_acc_percent}
 
 
 def parse_slacks(text: str) -> list[float]:
@@ -79,5 +82,10 @@ def tradeoff(dyn, motion, start_deg, end_deg, slacks, spec: MoveSpec | None = No
         if str(res.status.value) == "optimized" and executed:
             seeds = [(res.via_deg, res.via_vel_percent, res.via_acc_percent)]
         points.append(TradeoffPoint(float(slack), float(res.duration_after_s), float(res.energy_optimized_j),
-                                    e_original, tuple(map(float, res.via_deg)), str(res.status.value)))
+                                    e_original, tuple(map(float, res.via_deg)), str(res.status.value),
+                                    _float(res.via_vel_percent), _float(res.via_acc_percent)))
     return points
+
+
+def _float(value) -> float | None:
+    return None if value is None else float(value)

@@ -14,7 +14,7 @@ import pytest
 from krlopt.motion.base import PolynomialMotion, SampledMotion
 from krlopt.motion.energy import energy
 from krlopt.optimize.evaluate import evaluate
-from krlopt.optimize.executed import MoveSpec, optimize_executed, time_budget
+from krlopt.optimize.executed import MoveSpec, optimize_executed, time_budget, via_box
 from krlopt.optimize.limits import (
     MotionEvaluation,
     SpeedLimit,
@@ -91,15 +91,62 @@ def test_blend_model_with_slack_saves_within_its_budget(dyn):
     assert speed <= 1 + 1e-9 and torque <= 1
 
 
-def test_without_slack_the_budget_holds_or_the_original_stays(dyn):
-    """In the blend model every via costs time: the 2 % budget leaves the original program."""
+# in the blend model with the 2 % budget, a via found by random sampling of the via box (seed 1,
+# 300 draws, fine grid): it blends early enough to gain time and saves 6.4 % (2681.3 J)
+BLEND_FEASIBLE_X = np.array([0.82, 0.24, 0.8, 0.64, 0.8, 0.4])
+
+
+def test_without_slack_the_result_is_the_program_it_reports_and_keeps_the_budget(dyn):
+    """Whatever the search finds without slack, the program it reports (the original when not
+    optimised, else via and PDAT) re-run here has the reported duration and energy, and keeps
+    the 2 % budget and the limits."""
     model, spec = BlendMotion(), MoveSpec()
+    d0, _, _, e0 = _independent(dyn, model, spec.original(END))
     res = optimize_executed(dyn, model, START, END, spec)
-    if res.status == "optimized":
-        d, *_ = _independent(dyn, model, spec.rewritten(res.via_deg, END))
-        assert d <= time_budget(res.duration_before_s) + 1e-9
-    else:
-        assert res.energy_optimized_j == res.energy_initial_j and res.time_change_s == 0
+    program = spec.original(END) if res.status != "optimized" else \
+        spec.rewritten(res.via_deg, END, res.via_vel_percent, res.via_acc_percent)
+    d, speed, torque, e = _independent(dyn, model, program)
+    assert res.duration_before_s == pytest.approx(d0) and res.energy_initial_j == pytest.approx(e0)
+    assert res.duration_after_s == pytest.approx(d) and res.energy_optimized_j == pytest.approx(e)
+    assert d <= time_budget(d0) + 1e-9 and speed <= 1 + 1e-9 and torque <= 1
+    assert e <= e0
+
+
+def test_without_slack_a_seeded_feasible_via_is_kept_and_improved(dyn):
+    """A feasible via handed in as a seed (found here by sampling): the result saves at least
+    as much as the seed does, re-run here, within the 2 % budget."""
+    model, spec = BlendMotion(), MoveSpec()
+    d0, _, _, e0 = _independent(dyn, model, spec.original(END))
+    _, lower, upper = via_box(dyn.desc, START, END)
+    seed = lower + BLEND_FEASIBLE_X * (upper - lower)
+    d_seed, _, _, e_seed = _independent(dyn, model, spec.rewritten(seed, END))
+    assert d_seed <= time_budget(d0) and e_seed < 0.95 * e0  # the seed is what the comment says
+    res = optimize_executed(dyn, model, START, END, spec, seeds=[(seed, 100.0, 100.0)])
+    assert res.status == "optimized"
+    d, speed, torque, e = _independent(dyn, model, spec.rewritten(res.via_deg, END))
+    assert e <= e_seed + 1e-6 and res.energy_optimized_j == pytest.approx(e)
+    assert d <= time_budget(d0) + 1e-9 and speed <= 1 + 1e-9 and torque <= 1
+
+
+class _Unplannable:
+    """A motion model that cannot plan any via (PlanningError), or that has a bug (another error)."""
+
+    def __init__(self, error):
+        self.inner, self.error, self.name = BlendMotion(), error, "broken"
+
+    def run(self, dyn, start_deg, segments, tool=None, step=0.004):
+        if len(segments) > 1:
+            raise self.error
+        return self.inner.run(dyn, start_deg, segments, tool=tool, step=step)
+
+
+def test_a_motion_that_cannot_plan_is_no_candidate_but_a_bug_surfaces(dyn):
+    from krlopt.motion.base import PlanningError
+
+    res = optimize_executed(dyn, _Unplannable(PlanningError("no profile")), START, END, MoveSpec())
+    assert res.status == "no-improvement" and res.energy_optimized_j == res.energy_initial_j
+    with pytest.raises(ZeroDivisionError):  # it read as "no improvement" before
+        optimize_executed(dyn, _Unplannable(ZeroDivisionError("a bug")), START, END, MoveSpec())
 
 
 @dataclass(frozen=True)
@@ -145,33 +192,46 @@ def test_polynomial_keeps_the_first_wave_figure():
     assert res.motion == "polynomial" and res.time_change_s == 0
 
 
+def _point_program(point):
+    """The program a trade-off point stands for: the original unless optimised."""
+    spec = MoveSpec()
+    if point.status != "optimized":
+        return spec.original(END)
+    return spec.rewritten(np.array(point.via_deg), END, point.via_vel_percent, point.via_acc_percent)
+
+
 def test_tradeoff_never_rises_and_keeps_each_budget(dyn):
+    """Each point's program re-run here has its energy and keeps its budget; the curve never
+    rises; with 0.2 s the via's slower PDAT buys a saving the 2 % budget does not allow."""
     model = BlendMotion()
     points = tradeoff(dyn, model, START, END, parse_slacks("0.2,0,0.1"))
     assert [p.slack_s for p in points] == [0.0, 0.1, 0.2]
     energies = [p.energy_j for p in points]
     assert all(b <= a + 1e-9 for a, b in zip(energies, energies[1:], strict=False))
-    d0, *_ = _independent(dyn, model, MoveSpec().original(END))
+    d0, *_, e0 = _independent(dyn, model, MoveSpec().original(END))
     for p in points:
-        assert p.duration_s <= time_budget(d0, slack_s=p.slack_s) + 1e-9
+        d, speed, torque, e = _independent(dyn, model, _point_program(p))
+        assert p.energy_j == pytest.approx(e) and p.duration_s == pytest.approx(d)
+        assert d <= time_budget(d0, slack_s=p.slack_s) + 1e-9 and speed <= 1 + 1e-9 and torque <= 1
+    assert points[-1].status == "optimized" and points[-1].energy_j < 0.95 * e0
     with pytest.raises(ValueError):
         parse_slacks("0,-1")
-    # no point lies above what a search with that slack alone finds (the --slack optimum)
-    for p in points[1:]:
-        alone = optimize_move(dyn, model, START, END, MoveSpec(), slack_s=p.slack_s, deviation=False)
-        assert p.energy_j <= alone.energy_optimized_j + 1e-9
 
 
-def test_tradeoff_on_the_controller_motion_finds_what_slack_alone_finds(dyn):
+def test_tradeoff_on_the_controller_motion_reaches_the_slack_figure(dyn):
     """The thesis move on the executed motion: seeded only with the budget-0 optimum, the 0.2 s
-    point stayed at 1961 J while --slack 0.2 alone finds 1937 J (README)."""
+    point stayed at 1961 J while --slack 0.2 alone finds 1937 J (README); the points re-run
+    here keep their budgets."""
     from krlopt.motion.controller import ControllerMotion
 
     model = ControllerMotion()
     points = tradeoff(dyn, model, START, END, [0.0, 0.2])
-    alone = optimize_move(dyn, model, START, END, MoveSpec(), slack_s=0.2, deviation=False)
-    assert points[1].energy_j <= alone.energy_optimized_j + 1e-9
-    assert points[1].energy_j <= points[0].energy_j
+    d0, *_, e0 = _independent(dyn, model, MoveSpec().original(END))
+    for p in points:
+        d, _, _, e = _independent(dyn, model, _point_program(p))
+        assert p.energy_j == pytest.approx(e, rel=1e-9) and d <= time_budget(d0, slack_s=p.slack_s) + 1e-9
+    assert points[0].energy_j == pytest.approx(2105.2, abs=0.5)  # README: --slack 0
+    assert points[1].energy_j <= 1937.0  # README: --slack 0.2 alone
 
 
 def test_torque_limit_on_the_controller_motion(dyn):

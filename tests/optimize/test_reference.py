@@ -6,8 +6,7 @@ import pytest
 from krlopt.motion.simulate import simulate
 from krlopt.optimize.problem import ViaProblem
 from krlopt.optimize.solve import optimize_via
-
-dynamics = pytest.importorskip("krlopt.robot.dynamics")
+from krlopt.robot import dynamics
 
 START = np.array([-53.8, -70.34, 98.82, -69.87, -58.7, 55.7])
 END = np.array([-7.61, -119.27, 88.49, 10.27, 32.41, -10.19])
@@ -83,10 +82,7 @@ def test_thesis_adjustment_record(dyn):
 
 
 def test_thesis2023_reproduces_the_thesis_optimum():
-    try:
-        dyn = dynamics.build_dynamics(model="thesis2023")
-    except ImportError as exc:  # the thesis variant lands separately
-        pytest.skip(f"thesis2023 model not available: {exc}")
+    dyn = dynamics.build_dynamics(model="thesis2023")  # part of the project: missing is a failure
     mid = simulate(dyn, START, END, duration=1.2, energy_model="per-axis")
     assert mid.energy_j == pytest.approx(2001.3, rel=0.002)
     opt = np.array([-24.8857, -96.0716, 8.8200 + 90, 10.2700, -47.5666, -10.1900])

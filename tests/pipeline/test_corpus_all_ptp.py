@@ -73,3 +73,30 @@ def test_second_run_changes_no_byte(corpus_run, tmp_path):
                                       "--format", "json", "--no-progress", "--jobs", "2"])
     assert result.exit_code == 0, result.output
     assert tree_hash(again) == tree_hash(out)
+
+
+# ChangeStation's moves whose via point saved a few joules in the reported model that the grid
+# does not see ("the 5 J dc-bus saving is -10 J at the grid"): they were written (#24 defect 1)
+NOT_WORTH_WRITING = ("R1__Program__Standard__ChangeStation.src", (172, 194, 197, 326))
+
+
+def test_vias_whose_saving_is_an_artefact_or_too_small_are_not_written(corpus_run, corpus_dir):
+    out, doc = corpus_run
+    name, lines = NOT_WORTH_WRITING
+    moves = {m["line"]: m for m in doc["moves"] if m["file"].endswith(name)}
+    assert set(lines) <= set(moves), sorted(moves)
+    for line in lines:
+        move = moves[line]
+        assert move["status"] == "unchanged", move
+        assert "the original path is kept" in move["reason"], move
+        assert move["saving_j"] == 0 and move["energy_optimized_j"] == move["energy_initial_j"]
+    for move in doc["moves"]:  # no move is written for less than the threshold
+        if move["status"] == "optimized":
+            assert move["saving_j"] >= max(5.0, 0.01 * move["energy_initial_j"]), move
+    original = next(corpus_dir.rglob(name))
+    old = original.read_bytes().splitlines(True)
+    new = (out / original.relative_to(corpus_dir)).read_bytes().splitlines(True)
+    matcher = difflib.SequenceMatcher(a=old, b=new, autojunk=False)
+    inserted_before = {i1 + 1 for tag, i1, _, _, _ in matcher.get_opcodes() if tag == "insert"}
+    assert not inserted_before & set(lines), sorted(inserted_before & set(lines))
+    assert any(m["status"] == "optimized" for m in moves.values())  # the file's other moves still are
