@@ -35,6 +35,7 @@ from ..motion.base import EXACT_STOP, VIA_APPROX, Approximation, PlanningError, 
 from ..motion.trajectory import midpoint
 from .evaluate import motion_energies, motion_energy, run_and_evaluate
 from .limits import (
+    ROUNDING,
     DeviationLimit,
     MotionEvaluation,
     TimeBudget,
@@ -58,6 +59,12 @@ WARM_STEP_FACTOR = 2  # the polynomial hint is solved on a grid this much coarse
 SEED_VEL_SHARES = (1.0, 0.8, 0.65, 0.5)  # with slack: the via's VEL levels the search starts from
 MIN_VIA_PERCENT = 30.0  # the lowest VEL/ACC [%] a via's PDAT gets with slack
 DEFAULT_TOLERANCE = 0.02
+# the search decides on values rounded to these quanta: energies and margins differ in their
+# last bits between BLAS kernels and SIMD paths (matmul in the kinematics and dynamics), and a
+# decision between near-equal candidates must not depend on them (#25 item 5)
+ENERGY_QUANTUM_J = 1e-3
+MARGIN_QUANTUM = 1e-8
+LADDER_STEP_S = 0.05  # with slack s, the search at the budget rung below s seeds it (never less saving)
 
 
 @dataclass(frozen=True)
@@ -217,6 +224,8 @@ class ViaSearch:
         self.count = self.reused = self.seeded = 0
         self.memo: dict[bytes, tuple[float, np.ndarray]] = {}
         self.best_x, self.best_e = None, np.inf
+        self.floor = None  # (via, vel, acc, evaluations) confirmed at a smaller budget
+        self.chosen = None  # ... and this search's, once solved
         self.found: list[tuple[float, bytes]] = []  # feasible points better than the original (search grid)
         desc = self.cases[0].dyn.desc
         self.mid, self.lower, self.upper = via_box(desc, self.start, self.end)
@@ -272,10 +281,13 @@ class ViaSearch:
 
     # ------------------------------------------------------------ candidates
 
-    def _objective(self, energies) -> float:
+    def _objective(self, energies, fine: bool = False) -> float:
+        """The nominal's energy with one case, else its original's minus the smallest saving."""
         if len(energies) == 1:
             return energies[0]
-        return self.prepared[0].e0 + max(e - c.e0 for e, c in zip(energies, self.prepared, strict=True))
+        model = self.settings.energy_model
+        e0 = [motion_energy(c.fine, model) if fine else c.e0 for c in self.prepared]
+        return e0[0] + max(e - o for e, o in zip(energies, e0, strict=True))
 
     def point(self, x):
         """(objective, worst margins) at x, cached; the best feasible point is kept."""
@@ -296,6 +308,8 @@ class ViaSearch:
             e, m = self._objective(energies), np.concatenate(margins)
             if not np.all(np.isfinite(m)) or not np.isfinite(e):
                 e, m = np.inf, np.full(len(m), -1.0)
+            else:
+                e, m = _quantised(e, ENERGY_QUANTUM_J), _quantised(m, MARGIN_QUANTUM)
             self.memo[key] = (e, m)
             if m.min() >= 0.0 and e < self.prepared[0].e0:
                 self.found.append((e, key))
@@ -307,8 +321,10 @@ class ViaSearch:
         """The best search points re-run on the fine grid: the first that keeps every limit of
         every case there and beats the original in each, as (via, vel, acc, [evaluation per
         case]), or None."""
-        spec = self.spec
-        for _, key in sorted(self.found)[:FINE_TRIES]:
+        spec, failed = self.spec, 0
+        for _, key in sorted(self.found):  # the next feasible candidate when one is rejected
+            if failed >= FINE_TRIES:
+                break
             via, vel, acc = self.decode(np.frombuffer(key))
             if self.written is not None:
                 via, w_vel, w_acc = self.written(self.mid, via, vel if self.slow_via else None,
@@ -317,8 +333,22 @@ class ViaSearch:
                 acc = spec.acc_percent if w_acc is None else w_acc
             evs = self._holds_on_fine_grid(spec.rewritten(via, self.end, vel, acc))
             if evs is not None:
-                return via, vel, acc, evs
-        return None
+                return self._better((via, vel, acc, evs), self.floor)
+            failed += 1
+        return self.floor  # what the smaller budget found and confirmed (never less saving), or None
+
+    def _better(self, a, b):
+        """Of two confirmed (via, vel, acc, evaluations), the one of smaller objective on the fine
+        grid (a on a tie or when b is None)."""
+        if b is None:
+            return a
+        model = self.settings.energy_model
+
+        def objective(chosen):
+            return _quantised(self._objective([motion_energy(ev, model) for ev in chosen[3]], fine=True),
+                              ENERGY_QUANTUM_J)
+
+        return b if objective(b) < objective(a) else a
 
     def _holds_on_fine_grid(self, segments):
         evs = []
@@ -351,7 +381,7 @@ class ViaSearch:
             return self._finish(t0, Status.NO_IMPROVEMENT,
                                 "start and end coincide: no via point can change the move")
         iterations, starts = self._search()
-        if self.found:
+        if self.found or self.floor is not None:
             return self._finish(t0, Status.OPTIMIZED, "derivative-free search on the executed motion",
                                 iterations, starts)
         return self._finish(t0, Status.NO_IMPROVEMENT, "no via point beats the original move within its "
@@ -361,12 +391,18 @@ class ViaSearch:
         s, spec = self.settings, self.spec
         x_mid = self.encode(self.mid)
         seeds = self.seeds
-        if s.slack_s > 0 and not seeds and s.warm_start:  # the optimum at the original's time seeds it
-            tight = ViaSearch(self.cases, self.start, self.end, spec,
-                              replace(s, slack_s=0.0, slow_via=False, max_evaluations=None, deviation=False),
-                              shared=self.shared).solve()
-            self.seeded = tight.evaluations
-            base = [tight.via_deg] if tight.status == Status.OPTIMIZED else []
+        if s.slack_s > 0 and not seeds and s.warm_start:  # the optimum at the rung below seeds it
+            rung = LADDER_STEP_S * np.ceil(s.slack_s / LADDER_STEP_S - 1.0 - 1e-9)
+            below = replace(s, slack_s=float(rung) if rung > 0 else 0.0,
+                            slow_via=s.slow_via if rung > 0 else False, max_evaluations=None, deviation=False)
+            smaller = ViaSearch(self.cases, self.start, self.end, spec, below,
+                                written=self.written, shared=self.shared)
+            tight = smaller.solve()
+            self.seeded, self.floor = tight.evaluations, smaller.chosen
+            base = [] if smaller.chosen is None else [smaller.chosen[0]]
+            if smaller.chosen is not None and self.slow_via:  # the smaller budget's own PDAT too
+                self.point(self.encode(smaller.chosen[0], smaller.chosen[1] / spec.vel_percent,
+                                       smaller.chosen[2] / spec.acc_percent))
             # the via slowed to a few VEL levels: which of them pays depends on the move (multi-start)
             seeds = [(via, spec.vel_percent * share, spec.acc_percent)
                      for via in base + [self.mid] for share in SEED_VEL_SHARES]
@@ -411,7 +447,7 @@ class ViaSearch:
                 status = Status.NO_IMPROVEMENT
                 message = "no via point beats the original move within its limits on the fine grid"
         else:
-            via, vel, acc, evs = chosen
+            via, vel, acc, evs = self.chosen = chosen
         evaluations = self.count - self.reused + self.seeded
         c = self.prepared[0]
         s = self.settings
@@ -530,6 +566,12 @@ class ViaSearch:
         return sweeps
 
 
+def _quantised(value, quantum):
+    """``value`` rounded to a multiple of ``quantum`` (what the search's decisions see)."""
+    return np.round(np.asarray(value, float) / quantum) * quantum if np.ndim(value) else \
+        float(np.round(value / quantum) * quantum)
+
+
 def _penalised(em):
     e, m = em
     return e if m.min() >= 0 else np.inf
@@ -580,9 +622,10 @@ def _warm_directions(hint, start, end, encode, x_mid):
 def _result(status, message, energy_model, desc, ev0, ev, via, mid, dev_limit, iterations, evaluations,
             wall, starts, motion, vel, acc, deviation: bool = True, tool=None) -> OptimizationResult:
     m = ev.motion
-    speed = float((m.speed_limit_deg_s - np.abs(m.qd)).min())
+    # margins against the limits as the search checks them (within ROUNDING of the limit)
+    speed = float((m.speed_limit_deg_s * (1 + ROUNDING) - np.abs(m.qd)).min())
     acc_margin = None if desc.acceleration_deg_s2 is None else \
-        float((desc.acceleration_deg_s2 - np.abs(m.qdd)).min())
+        float((np.asarray(desc.acceleration_deg_s2) * (1 + ROUNDING) - np.abs(m.qdd)).min())
     torque = float((np.asarray(desc.torque_nm) - np.abs(ev.tau)).min())
     dev = None
     if deviation:

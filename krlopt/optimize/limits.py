@@ -40,7 +40,13 @@ class Limit(Protocol):
         ...
 
 
-ROUNDING = 1e-9  # relative: an executed motion runs *at* its speed limit, up to float rounding
+# relative: an executed motion runs *at* its speed limit, up to the numerics of its profiles:
+# ruckig's jerk-limited profiles, blended, reach 2.5e-7 of the limit beyond it (A4 of the thesis
+# move at VEL 45 %: 2e-5 deg/s of 80.6 deg/s). A part per million (0.0002 deg/s at 179 deg/s)
+# is far below what a controller resolves; below it the fine-grid check rejected every best
+# candidate, on some BLAS kernels and not on others (#25 item 5)
+ROUNDING = 1e-6
+TIME_ROUNDING_S = 1e-6  # a duration within a microsecond of its budget keeps it (same reason)
 
 
 def _worst(excess: np.ndarray, t: np.ndarray, what: str, unit: str) -> str | None:
@@ -121,11 +127,11 @@ class TimeBudget:
     name: str = "time budget"
 
     def margin(self, ev):
-        return np.array([1.0 - ev.motion.duration_s / self.max_duration_s])
+        return np.array([1.0 - (ev.motion.duration_s - TIME_ROUNDING_S) / self.max_duration_s])
 
     def breach(self, ev):
         d = ev.motion.duration_s
-        if d <= self.max_duration_s:
+        if d <= self.max_duration_s + TIME_ROUNDING_S:
             return None
         return f"takes {d:.3f} s, {d - self.max_duration_s:.3f} s beyond its time budget of " \
                f"{self.max_duration_s:.3f} s"

@@ -16,6 +16,7 @@ from krlopt.motion.energy import energy
 from krlopt.optimize.evaluate import evaluate
 from krlopt.optimize.executed import MoveSpec, optimize_executed, time_budget, via_box
 from krlopt.optimize.limits import (
+    ROUNDING,
     MotionEvaluation,
     SpeedLimit,
     TimeBudget,
@@ -61,7 +62,7 @@ def test_speed_limit_names_axis_time_and_excess():
     qd[3, 2] = 112.0 + 5.0
     ev = MotionEvaluation(_motion(qd, np.full(6, 112.0)), np.zeros((5, 6)), np.zeros((5, 6)))
     limit = SpeedLimit()
-    assert limit.margin(ev).min() == pytest.approx(-5.0 / 112.0)
+    assert limit.margin(ev).min() == pytest.approx(-5.0 / 112.0 + ROUNDING)
     why = first_breach(ev, [limit])
     assert "speed limit of A3 by 5 deg/s at t = 0.750 s" in why
     qd[3, 2] = 112.0  # exactly at the limit, as the controller runs: holds
@@ -87,8 +88,8 @@ def test_blend_model_with_slack_saves_within_its_budget(dyn):
                                                                   res.via_acc_percent))
     assert res.energy_initial_j == pytest.approx(e0) and res.energy_optimized_j == pytest.approx(e)
     assert e < e0
-    assert d <= d0 + 0.2 + 1e-9 and res.duration_after_s == pytest.approx(d)
-    assert speed <= 1 + 1e-9 and torque <= 1
+    assert d <= d0 + 0.2 + 1e-6 and res.duration_after_s == pytest.approx(d)
+    assert speed <= 1 + 1e-6 and torque <= 1
 
 
 # in the blend model with the 2 % budget, a via found by random sampling of the via box (seed 1,
@@ -108,7 +109,7 @@ def test_without_slack_the_result_is_the_program_it_reports_and_keeps_the_budget
     d, speed, torque, e = _independent(dyn, model, program)
     assert res.duration_before_s == pytest.approx(d0) and res.energy_initial_j == pytest.approx(e0)
     assert res.duration_after_s == pytest.approx(d) and res.energy_optimized_j == pytest.approx(e)
-    assert d <= time_budget(d0) + 1e-9 and speed <= 1 + 1e-9 and torque <= 1
+    assert d <= time_budget(d0) + 1e-6 and speed <= 1 + 1e-6 and torque <= 1
     assert e <= e0
 
 
@@ -125,7 +126,7 @@ def test_without_slack_a_seeded_feasible_via_is_kept_and_improved(dyn):
     assert res.status == "optimized"
     d, speed, torque, e = _independent(dyn, model, spec.rewritten(res.via_deg, END))
     assert e <= e_seed + 1e-6 and res.energy_optimized_j == pytest.approx(e)
-    assert d <= time_budget(d0) + 1e-9 and speed <= 1 + 1e-9 and torque <= 1
+    assert d <= time_budget(d0) + 1e-6 and speed <= 1 + 1e-6 and torque <= 1
 
 
 class _Unplannable:
@@ -212,7 +213,7 @@ def test_tradeoff_never_rises_and_keeps_each_budget(dyn):
     for p in points:
         d, speed, torque, e = _independent(dyn, model, _point_program(p))
         assert p.energy_j == pytest.approx(e) and p.duration_s == pytest.approx(d)
-        assert d <= time_budget(d0, slack_s=p.slack_s) + 1e-9 and speed <= 1 + 1e-9 and torque <= 1
+        assert d <= time_budget(d0, slack_s=p.slack_s) + 1e-6 and speed <= 1 + 1e-6 and torque <= 1
     assert points[-1].status == "optimized" and points[-1].energy_j < 0.95 * e0
     with pytest.raises(ValueError):
         parse_slacks("0,-1")
@@ -229,7 +230,7 @@ def test_tradeoff_on_the_controller_motion_reaches_the_slack_figure(dyn):
     d0, *_, e0 = _independent(dyn, model, MoveSpec().original(END))
     for p in points:
         d, _, _, e = _independent(dyn, model, _point_program(p))
-        assert p.energy_j == pytest.approx(e, rel=1e-9) and d <= time_budget(d0, slack_s=p.slack_s) + 1e-9
+        assert p.energy_j == pytest.approx(e, rel=1e-9) and d <= time_budget(d0, slack_s=p.slack_s) + 1e-6
     assert points[0].energy_j == pytest.approx(2105.2, abs=0.5)  # README: --slack 0
     assert points[1].energy_j <= 1937.0  # README: --slack 0.2 alone
 
