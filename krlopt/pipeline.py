@@ -32,7 +32,8 @@ from .motion.duration import estimate_duration
 from .motion.models import effective_motion, has_motion_data, motion_model
 from .motion.plausible import artefact_note, saving_notes
 from .motion.simulate import simulate_motion
-from .optimize.executed import MoveSpec, time_budget
+from .motion.variants import motion_variants
+from .optimize.executed import ModelCase, MoveSpec, time_budget
 from .optimize.limits import path_deviation_mm
 from .optimize.move import optimize_move
 from .results import FileResult, MoveResult
@@ -74,6 +75,11 @@ class Settings:
     slack_s: float = 0.0  # seconds more a move may take (--slack; ;@krlopt slack= overrides)
     cell: str | None = None  # cell.toml with obstacles and clearance
     soft_limit_margin_deg: float = 0.0  # kept inside a backup's $SOFTN_END/$SOFTP_END [deg]
+    # third wave: robust optimisation over the controller variants (docs/robust.md)
+    # --nominal (for now the default: robust costs ~10 s a move and on the thesis cell no via holds in
+    # all nine variants; docs/robust.md): the default controller model alone
+    nominal: bool = True
+    variants: tuple[str, ...] | None = None  # --variants a,b (None: every variant of the robot)
 
 
 @dataclass
@@ -196,11 +202,12 @@ def _optimise_resolved(program, motion, settings: Settings, record: MoveResult, 
     slack = float(flag_opts.get("slack", settings.slack_s))
     # a lower VEL/ACC of the via needs a PDAT of its own: only inline forms get one
     slow_via = slack > 0 and motion.inline_form is not None and motion.kind == "PTP" and existing is None
+    cases = None if motion_name == "polynomial" else _model_cases(desc, dyn, model, settings, ctx_end.load)
     result = optimize_move(dyn, model, start.axes, end.axes, spec, step=settings.step_s,
                            energy_model=settings.energy_model,
                            time_tolerance=settings.time_tolerance, slack_s=slack, slow_via=slow_via,
                            tool=ctx_end.tool, max_deviation_mm=max_dev, adjust=settings.adjust,
-                           extra_limits=limits, written=as_written, original=original)
+                           extra_limits=limits, written=as_written, original=original, cases=cases)
     original = result.original  # the optimiser's evaluation of the original program (executed motions)
     before = simulate_motion(dyn, model, start.axes, spec.original(end.axes), settings.step_s,
                              settings.energy_model, ctx_end.tool,
@@ -256,12 +263,45 @@ def _optimise_resolved(program, motion, settings: Settings, record: MoveResult, 
         record.energy_optimized_j, record.saving_j, record.saving_pct = record.energy_initial_j, 0.0, 0.0
         return None
     _fill_durations(record, result.duration_before_s, written.duration_s)
+    _fill_ranges(record, result.variants)
     record.status = "optimized"
     record.reason = "; ".join([n for n in [note] if n] + notes)
     if written.vel_percent is not None or written.acc_percent is not None:
         record.notes.append(f"via PDAT VEL {written.vel_percent or spec.vel_percent:g} %, "
                             f"ACC {written.acc_percent or spec.acc_percent:g} % (slack {slack:g} s)")
     return via, written.vel_percent, written.acc_percent
+
+
+def _model_cases(desc, dyn, model, settings: Settings, payload):
+    """The controller variants the via must hold on (nominal first), or None with --nominal."""
+    if settings.nominal:
+        return None
+    variants = motion_variants(desc, settings.variants)
+    cases = [ModelCase(variants[0].name, dyn, model)]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DefaultLoadWarning)
+        for v in variants[1:]:
+            vdyn = build_dynamics(v.desc, inertia=settings.inertia, payload=payload,
+                                  compensation=settings.compensation, model=settings.model,
+                                  friction=settings.friction)
+            cases.append(ModelCase(v.name, vdyn, model))
+    return cases
+
+
+def _fill_ranges(record: MoveResult, variants) -> None:
+    """[min, max] over the controller variants of saving %, time change and energy after; the
+    worst time change is the move's ``time_change_s``."""
+    if len(variants) < 2:
+        return
+    saving = [100.0 * (1.0 - v["energy_optimized_j"] / v["energy_initial_j"]) if v["energy_initial_j"] > 0
+              else 0.0 for v in variants]
+    change = [v["duration_after_s"] - v["duration_before_s"] for v in variants]
+    after = [v["energy_optimized_j"] for v in variants]
+    record.saving_pct_range = [round(min(saving), 3), round(max(saving), 3)]
+    record.time_change_range_s = [round(min(change), 4), round(max(change), 4)]
+    record.energy_optimized_range_j = [round(min(after), 3), round(max(after), 3)]
+    record.variants = [v["name"] for v in variants]
+    record.time_change_s = round(max(max(change), record.time_change_s or 0.0), 4)
 
 
 def _not_worth_writing(record: MoveResult, before, after, settings: Settings) -> str | None:

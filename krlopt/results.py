@@ -19,6 +19,9 @@ REPORT_COLUMNS = [
     "motion", "duration_before_s", "duration_after_s", "time_change_s",
     "min_clearance_mm", "closest_obstacle", "robot",
     "optimizer_iterations", "optimizer_evaluations", "optimizer_wall_s",
+    # third wave: robust optimisation, [min, max] over the controller variants
+    "saving_pct_min", "saving_pct_max", "time_change_min_s", "time_change_max_s",
+    "energy_optimized_min_j", "energy_optimized_max_j", "variants",
 ]
 
 
@@ -51,6 +54,12 @@ class MoveResult:
     closest_obstacle: str | None = None  # the obstacle of min_clearance_mm
     robot: str | None = None  # the robot description used (from the backup or --robot)
     notes: list[str] = field(default_factory=list)  # e.g. which limits came from the backup
+    # robust optimisation (docs/robust.md): [min, max] over the controller variants and their names;
+    # time_change_s is then the worst variant's
+    saving_pct_range: list[float] | None = None
+    time_change_range_s: list[float] | None = None
+    energy_optimized_range_j: list[float] | None = None
+    variants: list[str] | None = None
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -65,6 +74,13 @@ class MoveResult:
         row["optimizer_iterations"] = opt.get("iterations")
         row["optimizer_evaluations"] = opt.get("evaluations")
         row["optimizer_wall_s"] = opt.get("wall_s")
+        ranges = {"saving_pct_range": ("saving_pct_min", "saving_pct_max"),
+                  "time_change_range_s": ("time_change_min_s", "time_change_max_s"),
+                  "energy_optimized_range_j": ("energy_optimized_min_j", "energy_optimized_max_j")}
+        for key, (lo, hi) in ranges.items():
+            pair = getattr(self, key)
+            row[lo], row[hi] = (None, None) if pair is None else pair
+        row["variants"] = None if self.variants is None else ",".join(self.variants)
         return {k: row.get(k) for k in REPORT_COLUMNS}
 
 

@@ -39,6 +39,13 @@ from ._common import dynamics_options, finite, json_dumps, motion_options
               help="Write a via point only when it saves at least J, and at least "
                    f"{100 * SAVING_THRESHOLD_SHARE:g} % of the move (a smaller saving is a figure of the "
                    "model); a saving that is a model artefact at the grid is never written.")
+@click.option("--robust/--nominal", default=False, show_default=True,
+              help="--robust: a via point must keep its time budget and every limit, and save energy, in "
+                   "every controller variant of the robot (objective: the smallest saving); --nominal: "
+                   "the default controller model alone (docs/robust.md).")
+@click.option("--variants", "variant_names", default=None, metavar="A,B",
+              help="The controller variants a via point must hold on (default: every variant the robot "
+                   "description has; 'default' is always one).")
 @click.option("--update", is_flag=True, help="Re-optimise via points krlopt wrote before, in place.")
 @click.option("--jobs", "n_jobs", type=click.IntRange(min=1), default=None,
               help="Worker processes [default: all cores].")
@@ -54,7 +61,7 @@ from ._common import dynamics_options, finite, json_dumps, motion_options
 @click.option("--progress/--no-progress", default=True, help="Progress bar on stderr for long batches.")
 def command(paths, outdir, all_ptp, robot, inertia, model, energy_model, motion, time_tolerance, slack_s,
             config_path, no_compensation, no_friction, max_deviation, adjust, soft_limit_margin, min_saving_j,
-            update,
+            robust, variant_names, update,
             n_jobs, scheduler, cell_path, report_path, dry_run, fmt, progress) -> None:
     """Insert an optimised via point before every flagged PTP move (or every PTP with --all-ptp).
 
@@ -70,7 +77,16 @@ def command(paths, outdir, all_ptp, robot, inertia, model, energy_model, motion,
                                "upward): use it with --dry-run only, never to write programs")
     if adjust is not None and motion != "polynomial" and model != "thesis2023":
         raise click.UsageError("--adjust thesis reproduces the thesis' polynomial: add --motion polynomial")
-    load_robot(robot)  # a bad --robot is a usage error before any file is read
+    desc = load_robot(robot)  # a bad --robot is a usage error before any file is read
+    variants = None if variant_names is None else \
+        tuple(n.strip() for n in variant_names.split(",") if n.strip())
+    if variants is not None:  # --variants implies --robust
+        from ..motion.variants import motion_variants
+
+        try:
+            motion_variants(desc, variants)
+        except ValueError as exc:
+            raise click.UsageError(str(exc)) from None
     if cell_path is not None:
         from ..cell import load_cell
 
@@ -81,7 +97,8 @@ def command(paths, outdir, all_ptp, robot, inertia, model, energy_model, motion,
                         max_deviation_mm=max_deviation,
                         adjust=adjust, cell=None if cell_path is None else str(cell_path),
                         soft_limit_margin_deg=soft_limit_margin, motion=motion,
-                        time_tolerance=time_tolerance, slack_s=slack_s, min_saving_j=min_saving_j)
+                        time_tolerance=time_tolerance, slack_s=slack_s, min_saving_j=min_saving_j,
+                        nominal=not robust and variants is None, variants=variants)
     batch = run_batch(list(paths), outdir, settings, config=config_path, n_jobs=n_jobs,
                       scheduler=scheduler, report_path=report_path, progress=progress)
     if fmt == "json":

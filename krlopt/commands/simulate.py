@@ -50,6 +50,44 @@ def _tool_option(text: str | None) -> Frame | None:
     return None if text is None else _frame(parse_aggregate_option(text, "--tool"), "--tool")
 
 
+def _power_timed(dyn, sim) -> float | None:
+    """The duration as the thesis timed its moves: between the crossings of the description's
+    ``thesis_timing_power_share`` of the peak rigid-body power (None without that share)."""
+    from ..motion.controller import threshold_timed
+
+    share = dyn.desc.raw.get("motion", {}).get("thesis_timing_power_share")
+    if share is None:
+        return None
+    qd = np.radians(sim.qd)  # the calibration times the rigid-body power (friction fitted after)
+    rigid = (sim.power - dyn.friction_torques(qd) * qd).sum(axis=1)
+    return float(threshold_timed(sim.t, rigid, float(share)))
+
+
+def _variant_figures(dyn, variant_dyn, run_variant) -> dict:
+    """Each controller variant's duration (to standstill, and power-timed) and energy, and their
+    ranges: ``variants`` and ``duration_range_s``, ``duration_power_timed_range_s``, ``energy_range_j``."""
+    from ..motion.controller import ControllerMotion
+    from ..motion.variants import motion_variants
+
+    rows = []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DefaultLoadWarning)
+        for v in motion_variants(dyn.desc):
+            vdyn = dyn if v.desc is dyn.desc else variant_dyn(v.desc)
+            vsim = run_variant(vdyn, ControllerMotion.from_description(v.desc))
+            rows.append({"name": v.name, "duration_s": float(vsim.duration_s),
+                         "duration_power_timed_s": _power_timed(vdyn, vsim),
+                         "energy_j": float(vsim.energy_j)})
+
+    def span(key):
+        values = [r[key] for r in rows if r[key] is not None]
+        return [min(values), max(values)] if values else None
+
+    return {"variants": rows, "duration_range_s": span("duration_s"),
+            "duration_power_timed_range_s": span("duration_power_timed_s"),
+            "energy_range_j": span("energy_j")}
+
+
 def _table(summary: dict) -> str:
     lines = [
         f"energy        {summary['energy_j']:10.1f} J ({summary['energy_model']})",
@@ -62,6 +100,17 @@ def _table(summary: dict) -> str:
         lines.append(f"timed         {summary['duration_power_timed_s']:10.3f} s between the crossings of "
                      f"{100 * summary['power_timing_share']:.0f} % of the peak rigid-body power (how "
                      "the thesis timed its measured moves; the calibration's measure)")
+    if len(summary.get("variants", [])) > 1:
+        lines.append("variant                   to standstill [s]  power-timed [s]  energy [J]")
+        for v in summary["variants"]:
+            timed = "-" if v["duration_power_timed_s"] is None else f"{v['duration_power_timed_s']:.3f}"
+            lines.append(f"  {v['name']:<24}{v['duration_s']:17.3f}  {timed:>15}  {v['energy_j']:10.1f}")
+        lo, hi = summary["duration_range_s"]
+        elo, ehi = summary["energy_range_j"]
+        timed = summary.get("duration_power_timed_range_s")
+        lines.append(f"  {'range':<24}{lo:8.3f}-{hi:.3f}  "
+                     + ("" if timed is None else f"{timed[0]:.3f}-{timed[1]:.3f}  ")
+                     + f"{elo:.1f}-{ehi:.1f}")
     rows = [
         ("axis", [f"A{i}" for i in range(1, 7)]),
         ("energy J", summary["energy_per_axis_j"]),
@@ -186,12 +235,18 @@ def command(start_text, end_text, via_text, no_via, motion_name, cdis_mm, durati
         summary = sim.summary()
         share = dyn.desc.raw.get("motion", {}).get("thesis_timing_power_share")
         if share is not None and motion is not None:  # the controller motion's calibration measure
-            from ..motion.controller import threshold_timed
-
-            qd = np.radians(sim.qd)  # the calibration times the rigid-body power (friction fitted after)
-            rigid = (sim.power - dyn.friction_torques(qd) * qd).sum(axis=1)
-            summary["duration_power_timed_s"] = threshold_timed(sim.t, rigid, float(share))
+            summary["duration_power_timed_s"] = _power_timed(dyn, sim)
             summary["power_timing_share"] = float(share)
+        if motion is not None:
+            def variant_dyn(desc):
+                return build_dynamics(desc, inertia=inertia, payload=load, compensation=not no_compensation,
+                                      model=model, friction=not no_friction)
+
+            def run_variant(vdyn, vmotion):
+                return simulate(vdyn, start, end, via, None, step, energy_model, vel_percent, tool,
+                                motion=vmotion, via_approx=Approximation("cdis", cdis_mm))
+
+            summary.update(_variant_figures(dyn, variant_dyn, run_variant))
         optimized = None
         if do_optimize:
             from ..motion.base import PolynomialMotion

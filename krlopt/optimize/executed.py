@@ -64,6 +64,7 @@ DEFAULT_TOLERANCE = 0.02
 # decision between near-equal candidates must not depend on them (#25 item 5)
 ENERGY_QUANTUM_J = 1e-3
 MARGIN_QUANTUM = 1e-8
+ROBUST_SEEDS = 24  # Halton points a search over several controller variants starts from, besides the nominal
 LADDER_STEP_S = 0.05  # with slack s, the search at the budget rung below s seeds it (never less saving)
 
 
@@ -221,7 +222,9 @@ class ViaSearch:
         self.shared = _Shared() if shared is None else shared
         self.slow_via = settings.slows_via
         self.max_evaluations = settings.evaluation_budget
-        self.count = self.reused = self.seeded = 0
+        if len(self.cases) > 1 and settings.max_evaluations is None:  # its seeds come on top
+            self.max_evaluations += ROBUST_SEEDS + 2
+        self.count = self.motions = self.seeded = 0  # candidates (the budget), motions run, by the seeding
         self.memo: dict[bytes, tuple[float, np.ndarray]] = {}
         self.best_x, self.best_e = None, np.inf
         self.floor = None  # (via, vel, acc, evaluations) confirmed at a smaller budget
@@ -235,16 +238,15 @@ class ViaSearch:
     # ------------------------------------------------------------ running motions
 
     def run(self, case: ModelCase, segments, at):
-        self.count += 1
+        self.motions += 1
         return run_and_evaluate(case.dyn, case.motion, self.start, segments, self.settings.tool, at)
 
     def _original(self, k, which, at):
         store = getattr(self.shared, which)
         if k not in store:
             store[k] = self.run(self.cases[k], self.spec.original(self.end), at)
-        else:
+        if k == 0:
             self.count += 1
-            self.reused += 1
         return store[k]
 
     def _prepare(self, k) -> _Case:
@@ -281,13 +283,17 @@ class ViaSearch:
 
     # ------------------------------------------------------------ candidates
 
-    def _objective(self, energies, fine: bool = False) -> float:
-        """The nominal's energy with one case, else its original's minus the smallest saving."""
+    def _objective(self, energies, fine: bool = False, partial: bool = False) -> float:
+        """The nominal's energy with one case, else its original's minus the smallest saving
+        (``partial``: over the cases run, None for the others; inf when none ran)."""
         if len(energies) == 1:
-            return energies[0]
+            return np.inf if energies[0] is None else energies[0]
         model = self.settings.energy_model
         e0 = [motion_energy(c.fine, model) if fine else c.e0 for c in self.prepared]
-        return e0[0] + max(e - o for e, o in zip(energies, e0, strict=True))
+        pairs = [(e, o) for e, o in zip(energies, e0, strict=True) if e is not None or not partial]
+        if not pairs:
+            return np.inf
+        return e0[0] + max(e - o for e, o in pairs)
 
     def point(self, x):
         """(objective, worst margins) at x, cached; the best feasible point is kept."""
@@ -296,16 +302,11 @@ class ViaSearch:
         if key not in self.memo:
             via, vel, acc = self.decode(x)
             segments = self.spec.rewritten(via, self.end, vel, acc)
-            energies, margins = [], []
-            for c in self.prepared:
-                try:
-                    ev = self.run(c.case, segments, self.settings.search_step)
-                except PlanningError:  # a motion the model cannot plan is no candidate
-                    energies, margins = [np.inf], [np.full(len(c.limits), -1.0)]
-                    break
-                energies.append(motion_energy(ev, self.settings.energy_model))
-                margins.append(worst_margins(ev, c.limits))
-            e, m = self._objective(energies), np.concatenate(margins)
+            self.count += 1
+            energies, margins = self._run_cases(segments)
+            e = self._objective(energies, partial=True)
+            m = np.concatenate([np.full(len(c.limits), -1.0) if mg is None else mg
+                                for mg, c in zip(margins, self.prepared, strict=True)])
             if not np.all(np.isfinite(m)) or not np.isfinite(e):
                 e, m = np.inf, np.full(len(m), -1.0)
             else:
@@ -316,6 +317,21 @@ class ViaSearch:
             if m.min() >= 0.0 and e < self.best_e:
                 self.best_x, self.best_e = x.copy(), e
         return self.memo[key]
+
+    def _run_cases(self, segments):
+        """Energy and worst margins per case (all None when a case cannot plan the motion: no
+        candidate). Every case runs: ending a candidate at the first case that breaks a limit
+        saved half the motions but left the SQP polish partial objectives, and it found nothing."""
+        energies, margins = [None] * len(self.prepared), [None] * len(self.prepared)
+        for k in range(len(self.prepared)):
+            c = self.prepared[k]
+            try:
+                ev = self.run(c.case, segments, self.settings.search_step)
+            except PlanningError:  # a motion the model cannot plan is no candidate
+                return [None] * len(self.prepared), [None] * len(self.prepared)
+            energies[k] = motion_energy(ev, self.settings.energy_model)
+            margins[k] = worst_margins(ev, c.limits)
+        return energies, margins
 
     def confirmed(self):
         """The best search points re-run on the fine grid: the first that keeps every limit of
@@ -352,6 +368,7 @@ class ViaSearch:
 
     def _holds_on_fine_grid(self, segments):
         evs = []
+        self.count += 1
         for c in self.prepared:
             try:
                 ev = self.run(c.case, segments, self.settings.step)
@@ -371,10 +388,12 @@ class ViaSearch:
         self.prepared = [self._prepare(k) for k in range(len(self.cases))]
         self.best_e = self.prepared[0].e0
         nominal = self.prepared[0]
-        broken = first_breach(nominal.fine, nominal.robot)
-        if broken:
-            return self._finish(t0, Status.INFEASIBLE_START,
-                                f"the original move already breaks a limit: {broken}")
+        for c in self.prepared:
+            broken = first_breach(c.fine, c.robot)
+            if broken:
+                where = "" if c is nominal else f" in the controller variant {c.case.name}"
+                return self._finish(t0, Status.INFEASIBLE_START,
+                                    f"the original move already breaks a limit{where}: {broken}")
         if self.settings.energy_model != "regen" and nominal.e0 <= 0.0:
             return self._finish(t0, Status.NO_IMPROVEMENT, "the original move needs no energy")
         if self.n_axes == 0:
@@ -406,6 +425,8 @@ class ViaSearch:
             # the via slowed to a few VEL levels: which of them pays depends on the move (multi-start)
             seeds = [(via, spec.vel_percent * share, spec.acc_percent)
                      for via in base + [self.mid] for share in SEED_VEL_SHARES]
+        elif len(self.cases) > 1 and not seeds and s.warm_start:
+            seeds = self._robust_seeds()
         directions = []
         if s.warm_start:  # the polynomial at the original's time, and at the budget when there is slack
             d0, budget = self.prepared[0].fine.motion.duration_s, self.prepared[0].budget.max_duration_s
@@ -435,6 +456,31 @@ class ViaSearch:
         iterations += self._pattern_search(x_mid)
         return iterations, starts
 
+    def _robust_seeds(self):
+        """Where a search over several variants starts: the nominal optimum, the same with the
+        wrist at its midpoint (wrist axes ride the variants' unknown accelerations), and a fixed
+        Halton set over the via box (the variants' feasible set can lie away from both)."""
+        from scipy.stats import qmc
+
+        spec = self.spec
+        nominal = ViaSearch(self.cases[:1], self.start, self.end, spec,
+                            replace(self.settings, deviation=False), written=self.written, shared=self.shared)
+        res = nominal.solve()
+        self.seeded += res.evaluations
+        vel, acc = spec.vel_percent, spec.acc_percent
+        seeds = []
+        if nominal.chosen is not None:
+            via = np.asarray(nominal.chosen[0], float)
+            arm = via.copy()
+            arm[3:6] = self.mid[3:6]
+            seeds += [(via, vel, acc), (arm, vel, acc)]
+        x = qmc.Halton(d=self.n_axes, scramble=False).random(ROBUST_SEEDS + 1)[1:]
+        for xi in x:
+            via = self.mid.copy()
+            via[self.free] = self.lower[self.free] + xi * (self.upper - self.lower)[self.free]
+            seeds.append((via, vel, acc))
+        return seeds
+
     def spent(self) -> bool:
         return self.count >= self.max_evaluations
 
@@ -448,12 +494,18 @@ class ViaSearch:
                 message = "no via point beats the original move within its limits on the fine grid"
         else:
             via, vel, acc, evs = self.chosen = chosen
-        evaluations = self.count - self.reused + self.seeded
+        evaluations = self.motions + self.seeded
         c = self.prepared[0]
         s = self.settings
-        return _result(status, message, s.energy_model, c.case.dyn.desc, c.fine, evs[0], via, self.mid,
-                       c.dev_limit, iterations, evaluations, time.perf_counter() - t0, starts, c.case.motion,
-                       vel, acc, s.deviation, s.tool)
+        res = _result(status, message, s.energy_model, c.case.dyn.desc, c.fine, evs[0], via, self.mid,
+                      c.dev_limit, iterations, evaluations, time.perf_counter() - t0, starts, c.case.motion,
+                      vel, acc, s.deviation, s.tool)
+        res.variants = [{"name": p.case.name, "energy_initial_j": motion_energy(p.fine, s.energy_model),
+                         "energy_optimized_j": motion_energy(ev, s.energy_model),
+                         "duration_before_s": p.fine.motion.duration_s,
+                         "duration_after_s": ev.motion.duration_s}
+                        for p, ev in zip(self.prepared, evs, strict=True)]
+        return res
 
     def _line_search(self, x0, direction):
         """Best feasible step along x0 + s * direction: the LINE_STEPS, then golden sections."""

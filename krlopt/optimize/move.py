@@ -36,6 +36,7 @@ def optimize_move(
     seeds=(),
     written=None,
     original=None,
+    cases=None,
 ) -> OptimizationResult:
     """The energy-optimal via point of start -> end [controller deg] as ``motion`` runs it.
 
@@ -45,7 +46,9 @@ def optimize_move(
     ``extra_limits`` are further :class:`~krlopt.optimize.limits.Limit` objects (clearance,
     software limits) checked at every sample. ``adjust`` (thesis eq. 5.13) is polynomial-only.
     ``original``: the original program already evaluated on ``motion`` at ``step`` (executed
-    motions: not run again; the result's ``original`` is that evaluation).
+    motions: not run again; the result's ``original`` is that evaluation). ``cases``: the
+    :class:`~krlopt.optimize.executed.ModelCase` (controller variants) the via must hold on,
+    nominal first (executed motions; default: ``dyn`` and ``motion`` alone).
     """
     spec = MoveSpec() if spec is None else spec
     if isinstance(motion, PolynomialMotion):
@@ -63,4 +66,5 @@ def optimize_move(
                              time_tolerance=time_tolerance, slack_s=slack_s, slow_via=slow_via,
                              max_deviation_mm=max_deviation_mm, tool=tool, extra_limits=extra_limits,
                              speed_limits=limits, accel_limits=limits, torque_limits=limits,
-                             deviation=deviation, seeds=seeds, written=written, original=original)
+                             deviation=deviation, seeds=seeds, written=written, original=original,
+                             cases=cases)

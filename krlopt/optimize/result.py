@@ -54,6 +54,9 @@ class OptimizationResult:
     # the original program as evaluated on the fine grid (a MotionEvaluation; executed motions
     # only): the report's "before" without running it again
     original: object = field(default=None, repr=False, compare=False)
+    # robust optimisation: per model case (controller variant) its name and before/after figures,
+    # {"name", "energy_initial_j", "energy_optimized_j", "duration_before_s", "duration_after_s"}
+    variants: list = field(default_factory=list)
 
     @property
     def saving_j(self) -> float:
@@ -98,6 +101,7 @@ class OptimizationResult:
             "time_change_s": self.time_change_s,
             "via_vel_percent": self.via_vel_percent,
             "via_acc_percent": self.via_acc_percent,
+            "variants": [dict(v) for v in self.variants],
             "optimizer": {
                 "iterations": self.iterations,
                 "evaluations": self.evaluations,

@@ -54,6 +54,14 @@ def _signed(value) -> str:
     return "+0.000" if float(text) == 0 else text
 
 
+def _saving_pct(m: MoveResult) -> str:
+    """The saving %, with its range over the controller variants when there is one: 12.3 (9.8-14.1)."""
+    if m.saving_pct_range is None or m.status != "optimized":
+        return _fmt(m.saving_pct)
+    lo, hi = m.saving_pct_range
+    return f"{_fmt(m.saving_pct)} ({_fmt(lo)}-{_fmt(hi)})"
+
+
 def moves_table(moves: Sequence[MoveResult]) -> str:
     """A fixed-width table of the moves for the terminal (with a cell: clearance and obstacle)."""
     cell = any(m.min_clearance_mm is not None for m in moves)
@@ -62,7 +70,7 @@ def moves_table(moves: Sequence[MoveResult]) -> str:
         + (["clearance [mm]", "closest"] if cell else []) + ["reason"]
     rows = [
         [m.program, str(m.line), m.point or "-", m.status, _fmt(m.energy_initial_j),
-         _fmt(m.energy_optimized_j), _fmt(m.saving_j), _fmt(m.saving_pct), _fmt(m.duration_before_s, 3),
+         _fmt(m.energy_optimized_j), _fmt(m.saving_j), _saving_pct(m), _fmt(m.duration_before_s, 3),
          _signed(m.time_change_s), _fmt(m.max_tcp_deviation_mm, 0)]
         + ([_fmt(m.min_clearance_mm, 0), m.closest_obstacle or "-"] if cell else []) + [m.reason or ""]
         for m in moves

@@ -81,3 +81,28 @@ def test_two_blas_kernels_give_the_same_figures():
         (sa, ea, da), (sb, eb, db) = a[slack], b[slack]
         assert sa == sb == "optimized", (slack, a, b)
         assert abs(ea - eb) <= 0.1 and abs(da - db) <= 1e-3, (slack, a, b)
+
+
+def test_robust_run_reports_the_range_over_the_variants(tmp_path):
+    """--variants: JSON carries [min, max] and the names, the CSV both ends, the table the range;
+    the worst variant's time change is the move's, each within that variant's 2 %."""
+    from tests.optimize.test_robust import NAMES
+
+    report = tmp_path / "moves.csv"
+    move = _move("--variants", ",".join(NAMES), "--report", str(report))
+    assert move["status"] == "optimized" and move["variants"] == ["default", *NAMES]
+    lo, hi = move["saving_pct_range"]
+    assert 0 < lo <= move["saving_pct"] <= hi
+    assert move["time_change_s"] == move["time_change_range_s"][1]
+    assert move["energy_optimized_range_j"][0] <= move["energy_optimized_range_j"][1]
+    import csv
+
+    (row,) = csv.DictReader(report.open(encoding="utf-8-sig"))
+    assert float(row["saving_pct_min"]) == pytest.approx(lo)
+    assert float(row["saving_pct_max"]) == pytest.approx(hi)
+    assert row["variants"] == ",".join(["default", *NAMES])
+    table = CliRunner().invoke(cli, ["optimize", str(THESIS), "--dry-run", "--jobs", "1", "--no-progress",
+                                     "--variants", ",".join(NAMES)]).output
+    assert f"({lo:.1f}-{hi:.1f})" in table
+    bad = CliRunner().invoke(cli, ["optimize", str(THESIS), "--dry-run", "--variants", "nope"])
+    assert bad.exit_code == 2 and "known: default" in bad.output
