@@ -32,9 +32,11 @@ DEFAULT_EFFICIENCY = 1.0  # the thesis' own estimate counts mechanical energy as
 
 FLEET_COLUMNS = ["robot_id", "program", "robots", "runs_per_unit", "units_per_day", "days_per_year",
                  "matched", "report_file", "optimized_moves", "saving_j_per_run", "kwh_per_year",
-                 "eur_per_year", "co2_kg_per_year", "energy_model", "grid_kwh_per_year", "saving_share_pct",
-                 "note", "line"]
-TOTAL_KEYS = ("kwh_per_year", "eur_per_year", "co2_kg_per_year", "grid_kwh_per_year")
+                 "kwh_per_year_min", "kwh_per_year_max", "eur_per_year", "co2_kg_per_year", "energy_model",
+                 "grid_kwh_per_year", "saving_share_pct", "note", "line"]
+# kwh_per_year_min/max: the moves' worst and best controller variant (robust runs; else kwh_per_year)
+TOTAL_KEYS = ("kwh_per_year", "kwh_per_year_min", "kwh_per_year_max", "eur_per_year", "co2_kg_per_year",
+              "grid_kwh_per_year")
 
 
 @dataclass
@@ -163,6 +165,12 @@ def fleet_table(inventory: pd.DataFrame, savings: pd.DataFrame, price: float = D
     is_grid = np.array([m == "grid" for m in models], dtype=bool)
     eff = np.where(is_grid, 1.0, efficiency)  # grid savings are at the meter already
     kwh = saving * factor / J_PER_KWH / eff
+
+    def range_column(name: str) -> np.ndarray:  # reports from before the robust runs: the saving
+        return column(name) if name in savings else saving
+
+    kwh_min = range_column("saving_min_j_per_run") * factor / J_PER_KWH / eff
+    kwh_max = range_column("saving_max_j_per_run") * factor / J_PER_KWH / eff
     grid_kwh = np.full(n, np.nan)
     if "cycle_s" in savings:
         from .grid import grid_energy
@@ -180,7 +188,8 @@ def fleet_table(inventory: pd.DataFrame, savings: pd.DataFrame, price: float = D
         "runs_per_unit": inventory["runs_per_unit"], "units_per_day": inventory["units_per_day"],
         "days_per_year": inventory["days_per_year"], "matched": matched, "report_file": report_file,
         "optimized_moves": pd.array(optimized, dtype="Int64"),
-        "saving_j_per_run": saving, "kwh_per_year": kwh, "eur_per_year": kwh * price,
+        "saving_j_per_run": saving, "kwh_per_year": kwh, "kwh_per_year_min": kwh_min,
+        "kwh_per_year_max": kwh_max, "eur_per_year": kwh * price,
         "co2_kg_per_year": kwh * co2, "energy_model": models, "grid_kwh_per_year": grid_kwh,
         "saving_share_pct": share, "note": notes, "line": inventory["line"],
     }, index=inventory.index)[FLEET_COLUMNS]

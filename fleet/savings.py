@@ -23,7 +23,8 @@ from .table_io import read_table
 
 REQUIRED = ("program", "file", "status", "saving_j")
 SAVINGS_COLUMNS = ["program", "file", "moves", "optimized_moves", "failed_moves", "saving_j_per_run",
-                   "cycle_s", "energy_j_per_run", "energy_model", "line", "robot_id"]
+                   "saving_min_j_per_run", "saving_max_j_per_run", "cycle_s", "energy_j_per_run",
+                   "energy_model", "line", "robot_id"]
 
 
 def read_savings(path: Path | str) -> pd.DataFrame:
@@ -48,20 +49,25 @@ def read_savings(path: Path | str) -> pd.DataFrame:
         program = row["program"] or Path(row["file"].replace("\\", "/")).stem
         if not program:
             raise table.error("program and file are both empty", line)
-        saving = 0.0
+        saving = low = high = 0.0
         if status == "optimized":
             saving = table.number(i, "saving_j")
             if saving < 0:
                 raise table.error(f"saving_j {row['saving_j']!r} of an optimized move is negative", line)
+            # robust runs: the worst and best saving over the controller variants (else the saving)
+            low = table.number(i, "saving_min_j", default=saving) if row.get("saving_min_j") else saving
+            high = table.number(i, "saving_max_j", default=saving) if row.get("saving_max_j") else saving
         nan = float("nan")
         energy = table.number(i, "energy_initial_j", default=nan)  # the cycle: moves with an energy
         records.append({"program": program, "file": row["file"], "status": status, "saving_j": saving,
+                        "saving_min_j": low, "saving_max_j": high,
                         "duration_s": table.number(i, "duration_s", default=nan) if energy == energy else nan,
                         "energy_j": energy,
                         "energy_model": row.get("energy_model", "") or "", "line": line,
                         "robot_id": robot_id_of(row.get("robot")) or ""})
-    moves = pd.DataFrame.from_records(records, columns=["program", "file", "status", "saving_j", "duration_s",
-                                                        "energy_j", "energy_model", "line", "robot_id"])
+    columns = ["program", "file", "status", "saving_j", "saving_min_j", "saving_max_j", "duration_s",
+               "energy_j", "energy_model", "line", "robot_id"]
+    moves = pd.DataFrame.from_records(records, columns=columns)
     moves["key"] = moves["program"].str.casefold()
     # a program is its .src and .dat: a failed-file row naming the .dat (it could not be written)
     # belongs to the program of the .src's move rows, not to a second program of the same name
@@ -76,6 +82,8 @@ def read_savings(path: Path | str) -> pd.DataFrame:
         "optimized_moves": grouped["optimized"].sum(),
         "failed_moves": grouped["failed"].sum(),
         "saving_j_per_run": grouped["saving_j"].sum(),
+        "saving_min_j_per_run": grouped["saving_min_j"].sum(),  # the worst variant of each move
+        "saving_max_j_per_run": grouped["saving_max_j"].sum(),
         "cycle_s": grouped["duration_s"].sum(min_count=1),
         "energy_j_per_run": grouped["energy_j"].sum(min_count=1),
         "energy_model": grouped["energy_model"].agg(lambda s: ",".join(sorted(set(s) - {""}))),
@@ -83,7 +91,8 @@ def read_savings(path: Path | str) -> pd.DataFrame:
         "robot_id": grouped["robot_id"].first(),  # the backup's $ROBNAME (krlopt's robot column)
     }).reset_index()
     frame = frame[SAVINGS_COLUMNS].astype({"moves": int, "optimized_moves": int, "failed_moves": int,
-                                           "saving_j_per_run": float, "cycle_s": float,
+                                           "saving_j_per_run": float, "saving_min_j_per_run": float,
+                                           "saving_max_j_per_run": float, "cycle_s": float,
                                            "energy_j_per_run": float, "line": int})
     frame.attrs["path"] = str(table.path)
     return frame

@@ -300,6 +300,8 @@ def _fill_ranges(record: MoveResult, variants) -> None:
     record.saving_pct_range = [round(min(saving), 3), round(max(saving), 3)]
     record.time_change_range_s = [round(min(change), 4), round(max(change), 4)]
     record.energy_optimized_range_j = [round(min(after), 3), round(max(after), 3)]
+    saved = [v["energy_initial_j"] - v["energy_optimized_j"] for v in variants]
+    record.saving_range_j = [round(min(saved), 3), round(max(saved), 3)]
     record.variants = [v["name"] for v in variants]
     record.time_change_s = round(max(max(change), record.time_change_s or 0.0), 4)
 

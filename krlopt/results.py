@@ -21,7 +21,7 @@ REPORT_COLUMNS = [
     "optimizer_iterations", "optimizer_evaluations", "optimizer_wall_s",
     # third wave: robust optimisation, [min, max] over the controller variants
     "saving_pct_min", "saving_pct_max", "time_change_min_s", "time_change_max_s",
-    "energy_optimized_min_j", "energy_optimized_max_j", "variants",
+    "energy_optimized_min_j", "energy_optimized_max_j", "saving_min_j", "saving_max_j", "variants",
 ]
 
 
@@ -59,6 +59,7 @@ class MoveResult:
     saving_pct_range: list[float] | None = None
     time_change_range_s: list[float] | None = None
     energy_optimized_range_j: list[float] | None = None
+    saving_range_j: list[float] | None = None  # [worst, best] saving [J] over the variants (fleet sums)
     variants: list[str] | None = None
 
     def to_dict(self) -> dict:
@@ -76,7 +77,8 @@ class MoveResult:
         row["optimizer_wall_s"] = opt.get("wall_s")
         ranges = {"saving_pct_range": ("saving_pct_min", "saving_pct_max"),
                   "time_change_range_s": ("time_change_min_s", "time_change_max_s"),
-                  "energy_optimized_range_j": ("energy_optimized_min_j", "energy_optimized_max_j")}
+                  "energy_optimized_range_j": ("energy_optimized_min_j", "energy_optimized_max_j"),
+                  "saving_range_j": ("saving_min_j", "saving_max_j")}
         for key, (lo, hi) in ranges.items():
             pair = getattr(self, key)
             row[lo], row[hi] = (None, None) if pair is None else pair

@@ -128,3 +128,19 @@ def test_against_a_plain_python_sum(rows, efficiency, price, co2):
     doubled = fleet_table(inv.assign(robots=inv["robots"] * 2), sav, price=price, co2=co2,
                           efficiency=efficiency)
     assert doubled.totals["kwh_per_year"] == pytest.approx(2 * result.totals["kwh_per_year"], rel=1e-12)
+
+
+def test_robust_moves_sum_their_worst_and_best_variant(tmp_path):
+    """#25 item 4: a robust report's moves carry the saving's range over the controller
+    variants; the fleet sums the worst and the best case beside the nominal figure."""
+    inv = write_inventory(tmp_path / "inv.csv", [["ZB1-110R1", "KlebenSeitenwand", "2", "2400", "250", "1"]])
+    a, b = move("KlebenSeitenwand", 299.0, line=10), move("KlebenSeitenwand", 100.0, line=20)
+    a.saving_range_j, b.saving_range_j = [200.0, 350.0], [50.0, 120.0]
+    plain = move("KlebenSeitenwand", 10.0, line=30)  # a nominal move: its range is its saving
+    result = fleet_table(read_inventory(inv), read_savings(write_report(tmp_path / "p.csv", [a, b, plain])))
+    row = result.rows.iloc[0]
+    per_j = THESIS_KWH / 299.0  # kWh per year for one J per run
+    assert row["kwh_per_year"] == pytest.approx(409.0 * per_j, rel=1e-4)
+    assert row["kwh_per_year_min"] == pytest.approx(260.0 * per_j, rel=1e-4)
+    assert row["kwh_per_year_max"] == pytest.approx(480.0 * per_j, rel=1e-4)
+    assert result.totals["kwh_per_year_min"] == pytest.approx(260.0 * per_j, rel=1e-4)
