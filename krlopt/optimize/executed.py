@@ -225,6 +225,8 @@ class ViaSearch:
         if len(self.cases) > 1 and settings.max_evaluations is None:  # its seeds come on top
             self.max_evaluations += ROBUST_SEEDS + 2
         self.count = self.motions = self.seeded = 0  # candidates (the budget), motions run, by the seeding
+        self.partial: dict[bytes, tuple] = {}  # screened candidates: (segments, energies, margins)
+        self.full = False  # True while the SQP polish runs: every candidate runs every case
         self.memo: dict[bytes, tuple[float, np.ndarray]] = {}
         self.best_x, self.best_e = None, np.inf
         self.floor = None  # (via, vel, acc, evaluations) confirmed at a smaller budget
@@ -296,41 +298,61 @@ class ViaSearch:
         return e0[0] + max(e - o for e, o in pairs)
 
     def point(self, x):
-        """(objective, worst margins) at x, cached; the best feasible point is kept."""
+        """(objective, worst margins) at x, cached; the best feasible point is kept.
+
+        With several cases the derivative-free phases screen: a candidate ends at the first case
+        that breaks a limit (that case runs first from then on). Their decisions only use
+        feasible points, which ran every case, so screening changes no decision; the SQP polish
+        (``self.full``) completes the candidates it sees, reusing the cases already run.
+        """
         x = np.clip(np.asarray(x, float), 0.0, 1.0)
         key = x.tobytes()
-        if key not in self.memo:
+        if key in self.memo and not (self.full and key in self.partial):
+            return self.memo[key]
+        if key in self.memo:
+            segments, energies, margins = self.partial.pop(key)
+            energies, margins = self._run_cases(segments, energies, margins)
+        else:
             via, vel, acc = self.decode(x)
             segments = self.spec.rewritten(via, self.end, vel, acc)
             self.count += 1
             energies, margins = self._run_cases(segments)
-            e = self._objective(energies, partial=True)
-            m = np.concatenate([np.full(len(c.limits), -1.0) if mg is None else mg
-                                for mg, c in zip(margins, self.prepared, strict=True)])
-            if not np.all(np.isfinite(m)) or not np.isfinite(e):
-                e, m = np.inf, np.full(len(m), -1.0)
-            else:
-                e, m = _quantised(e, ENERGY_QUANTUM_J), _quantised(m, MARGIN_QUANTUM)
-            self.memo[key] = (e, m)
-            if m.min() >= 0.0 and e < self.prepared[0].e0:
-                self.found.append((e, key))
-            if m.min() >= 0.0 and e < self.best_e:
-                self.best_x, self.best_e = x.copy(), e
+        if any(mg is None for mg in margins) and any(mg is not None for mg in margins):
+            self.partial[key] = (segments, energies, margins)
+        e = self._objective(energies, partial=True)
+        m = np.concatenate([np.full(len(c.limits), -1.0) if mg is None else mg
+                            for mg, c in zip(margins, self.prepared, strict=True)])
+        if not np.all(np.isfinite(m)) or not np.isfinite(e):
+            e, m = np.inf, np.full(len(m), -1.0)
+        else:
+            e, m = _quantised(e, ENERGY_QUANTUM_J), _quantised(m, MARGIN_QUANTUM)
+        self.memo[key] = (e, m)
+        if m.min() >= 0.0 and e < self.prepared[0].e0:
+            self.found.append((e, key))
+        if m.min() >= 0.0 and e < self.best_e:
+            self.best_x, self.best_e = x.copy(), e
         return self.memo[key]
 
-    def _run_cases(self, segments):
-        """Energy and worst margins per case (all None when a case cannot plan the motion: no
-        candidate). Every case runs: ending a candidate at the first case that breaks a limit
-        saved half the motions but left the SQP polish partial objectives, and it found nothing."""
-        energies, margins = [None] * len(self.prepared), [None] * len(self.prepared)
-        for k in range(len(self.prepared)):
+    def _run_cases(self, segments, energies=None, margins=None):
+        """Energy and worst margins per case, None where not run (all None when a case cannot
+        plan the motion: no candidate); ``energies``/``margins`` continue a screened candidate."""
+        n = len(self.prepared)
+        energies = [None] * n if energies is None else list(energies)
+        margins = [None] * n if margins is None else list(margins)
+        for k in list(self.order):
+            if margins[k] is not None:
+                continue
             c = self.prepared[k]
             try:
                 ev = self.run(c.case, segments, self.settings.search_step)
             except PlanningError:  # a motion the model cannot plan is no candidate
-                return [None] * len(self.prepared), [None] * len(self.prepared)
+                return [None] * n, [None] * n
             energies[k] = motion_energy(ev, self.settings.energy_model)
             margins[k] = worst_margins(ev, c.limits)
+            if n > 1 and not self.full and margins[k].min() < 0.0:
+                self.order.remove(k)
+                self.order.insert(0, k)
+                break
         return energies, margins
 
     def confirmed(self):
@@ -386,6 +408,7 @@ class ViaSearch:
     def solve(self) -> OptimizationResult:
         t0 = time.perf_counter()
         self.prepared = [self._prepare(k) for k in range(len(self.cases))]
+        self.order = list(range(len(self.cases)))  # the order candidates run the cases in
         self.best_e = self.prepared[0].e0
         nominal = self.prepared[0]
         for c in self.prepared:
@@ -578,6 +601,7 @@ class ViaSearch:
             guard()
             return fd(x)[3]
 
+        self.full = True
         try:
             res = minimize(f, x0, jac=g, method="SLSQP", bounds=[(0.0, 1.0)] * n,
                            constraints=[{"type": "ineq", "fun": c, "jac": cj}],
@@ -585,6 +609,8 @@ class ViaSearch:
             return int(res.nit)
         except _BudgetSpent:  # the evaluation budget ends the polish: its best point is kept
             return gradients[0]
+        finally:
+            self.full = False
 
     def _pattern_search(self, x_mid, step: float = PATTERN_STEP) -> int:
         """Compass search from the best feasible point: each variable +- step, a success is kept

@@ -35,8 +35,15 @@ def test_dask_run_equals_local_run(tmp_path):
     assert two.exit_code == 0, two.output
     assert tree_hash(local) == tree_hash(remote)
     assert _moves(one.stdout) == _moves(two.stdout)
-    strip = [line.rsplit(",", 3)[0] for line in (tmp_path / "local.csv").read_text().splitlines()]
-    assert strip == [line.rsplit(",", 3)[0] for line in (tmp_path / "dask.csv").read_text().splitlines()]
+    assert _rows(tmp_path / "local.csv") == _rows(tmp_path / "dask.csv")
+
+
+def _rows(path) -> list[dict]:
+    """The report's rows without the columns that differ from run to run (wall time)."""
+    import csv
+
+    with open(path, encoding="utf-8-sig", newline="") as f:
+        return [{k: v for k, v in row.items() if k != "optimizer_wall_s"} for row in csv.DictReader(f)]
 
 
 def test_unreachable_scheduler_is_a_clear_error(tmp_path):

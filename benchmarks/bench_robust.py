@@ -1,0 +1,47 @@
+"""Speed of one robust optimised move (#25 item 6) beside the nominal one (run by hand).
+
+    python benchmarks/bench_robust.py [repeats]
+
+The thesis move on the controller's motion, 2 % budget, dc-bus energy: the nominal search (the
+default variant alone), robust over the six variants docs/robust.md names, and robust over every
+variant of the robot description. Each figure is the median over ``repeats`` runs of this
+process' CPU time (the figure to read on a shared machine), with the motions run per move.
+Goal (#25): a robust optimised move <= 300 ms median on a 2-core machine.
+"""
+
+from __future__ import annotations
+
+import statistics
+import sys
+import time
+
+from krlopt.motion.controller import ControllerMotion
+from krlopt.motion.variants import motion_variants
+from krlopt.optimize.executed import ModelCase, MoveSpec, optimize_executed
+from krlopt.robot.description import load_robot
+from krlopt.robot.dynamics import build_dynamics
+from tests.optimize.test_robust import NAMES
+from tests.thesis import END, START
+
+
+def _cases(names):
+    model = ControllerMotion()
+    variants = motion_variants(load_robot(None), names)
+    return [ModelCase(v.name, build_dynamics(v.desc), model) for v in variants]
+
+
+def main(repeats: int = 3) -> None:
+    for label, names in (("nominal", ()), ("robust, 7 variants", NAMES), ("robust, every variant", None)):
+        cases = _cases(names)
+        times, res = [], None
+        for _ in range(repeats):
+            t0 = time.process_time()
+            res = optimize_executed(cases[0].dyn, cases[0].motion, START, END, MoveSpec(),
+                                    cases=cases if len(cases) > 1 else None)
+            times.append(time.process_time() - t0)
+        print(f"{label:24s} {len(cases)} case(s): {1e3 * statistics.median(times):8.0f} ms CPU median "
+              f"({res.evaluations} motions, {res.status.value}, {res.saving_pct:.1f} %)")
+
+
+if __name__ == "__main__":
+    main(int(sys.argv[1]) if len(sys.argv) > 1 else 3)
