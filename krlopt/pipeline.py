@@ -76,7 +76,7 @@ class Settings:
     cell: str | None = None  # cell.toml with obstacles and clearance
     soft_limit_margin_deg: float = 0.0  # kept inside a backup's $SOFTN_END/$SOFTP_END [deg]
     # third wave: robust optimisation over the controller variants (docs/robust.md)
-    # --nominal (for now the default: robust costs ~10 s a move and on the thesis cell no via holds in
+    # --nominal (for now the default: robust costs ~1.5 s CPU a move and on the thesis cell no via holds in
     # all nine variants; docs/robust.md): the default controller model alone
     nominal: bool = True
     variants: tuple[str, ...] | None = None  # --variants a,b (None: every variant of the robot)
