@@ -53,3 +53,14 @@ def test_the_via_program_range_contains_the_measured_time(runs):
     assert min(extra) <= MEASURED_VIA_EXTRA_S <= max(extra), extra
     lo, hi = via["duration_power_timed_range_s"]
     assert lo <= MEASURED_ORIGINAL_S + MEASURED_VIA_EXTRA_S <= hi
+
+
+def test_acc_beside_vel_slows_every_variant(runs):
+    """--acc PCT: the move at ACC 30 % takes longer than at 100 % in each variant, and
+    ACC 100 % is the run without the flag."""
+    original, _ = runs
+    slow = _simulate("--no-via", "--acc", "30")
+    same = _simulate("--no-via", "--acc", "100")
+    assert same["duration_s"] == original["duration_s"] and same["energy_j"] == original["energy_j"]
+    for a, b in zip(slow["variants"], original["variants"], strict=True):
+        assert a["duration_s"] > b["duration_s"] + 0.05, (a, b)

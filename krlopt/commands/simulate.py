@@ -166,6 +166,9 @@ def _table(summary: dict) -> str:
 @click.option("--tool", "tool_text", default=None, help="Tool frame {X ..,...,C ..} for the TCP deviation.")
 @click.option("--vel", "vel_percent", type=click.FloatRange(0, 100, min_open=True), default=100.0,
               show_default=True, help="VEL [%] of the move: scales the speed limits.")
+@click.option("--acc", "acc_percent", type=click.FloatRange(0, 100, min_open=True), default=100.0,
+              show_default=True,
+              help="ACC [%] of the move (the controller's motion; the polynomial ignores it).")
 @click.option("--optimize", "do_optimize", is_flag=True, help="Also optimise the via point.")
 @click.option("--max-deviation", "max_deviation_mm", type=click.FloatRange(0, min_open=True), default=None,
               callback=finite,
@@ -187,7 +190,8 @@ def _table(summary: dict) -> str:
 @click.option("--plot", "plot_path", type=click.Path(dir_okay=False), default=None,
               help="Write a PNG: axis angles, speeds against limits, power.")
 def command(start_text, end_text, via_text, no_via, motion_name, cdis_mm, duration, step, robot, inertia,
-            model, energy_model, no_compensation, no_friction, payload, tool_text, vel_percent, do_optimize,
+            model, energy_model, no_compensation, no_friction, payload, tool_text, vel_percent, acc_percent,
+            do_optimize,
             max_deviation_mm, adjust, no_limits, time_tolerance, slack_s, tradeoff_text, fmt,
             plot_path) -> None:
     """Simulate one PTP move (through a via point) and print its energy and duration.
@@ -231,7 +235,7 @@ def command(start_text, end_text, via_text, no_via, motion_name, cdis_mm, durati
             if via is None and not no_via and not do_optimize:  # --optimize compares with the original
                 via = (start + end) / 2.0  # the default via point, written as PTP ... C_DIS
         sim = simulate(dyn, start, end, via, duration, step, energy_model, vel_percent, tool,
-                       motion=motion, via_approx=Approximation("cdis", cdis_mm))
+                       motion=motion, via_approx=Approximation("cdis", cdis_mm), acc_percent=acc_percent)
         summary = sim.summary()
         share = dyn.desc.raw.get("motion", {}).get("thesis_timing_power_share")
         if share is not None and motion is not None:  # the controller motion's calibration measure
@@ -244,7 +248,8 @@ def command(start_text, end_text, via_text, no_via, motion_name, cdis_mm, durati
 
             def run_variant(vdyn, vmotion):
                 return simulate(vdyn, start, end, via, None, step, energy_model, vel_percent, tool,
-                                motion=vmotion, via_approx=Approximation("cdis", cdis_mm))
+                                motion=vmotion, via_approx=Approximation("cdis", cdis_mm),
+                                acc_percent=acc_percent)
 
             summary.update(_variant_figures(dyn, variant_dyn, run_variant))
         optimized = None
@@ -253,7 +258,7 @@ def command(start_text, end_text, via_text, no_via, motion_name, cdis_mm, durati
             from ..optimize.move import optimize_move
 
             model = motion if motion is not None else PolynomialMotion(sim.duration_s)
-            spec = MoveSpec(vel_percent)
+            spec = MoveSpec(vel_percent, acc_percent)
             res = optimize_move(dyn, model, start, end, spec, step=step,
                                 energy_model=energy_model, time_tolerance=time_tolerance,
                                 slack_s=slack_s, limits=not no_limits,

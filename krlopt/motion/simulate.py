@@ -88,12 +88,13 @@ class Simulation:
 
 
 def program_segments(end_deg, via_deg=None, vel_percent: float = 100.0,
-                     via_approx: Approximation = VIA_APPROX) -> list[PtpSegment]:
+                     via_approx: Approximation = VIA_APPROX, acc_percent: float = 100.0) -> list[PtpSegment]:
     """The move as the program writes it: ``[end]``, or ``[via (blended), end]``."""
-    end = PtpSegment(np.asarray(end_deg, dtype=float), vel_percent=vel_percent)
+    end = PtpSegment(np.asarray(end_deg, dtype=float), vel_percent=vel_percent, acc_percent=acc_percent)
     if via_deg is None:
         return [end]
-    via = PtpSegment(np.asarray(via_deg, dtype=float), vel_percent=vel_percent, approx=via_approx)
+    via = PtpSegment(np.asarray(via_deg, dtype=float), vel_percent=vel_percent, acc_percent=acc_percent,
+                     approx=via_approx)
     return [via, end]
 
 
@@ -109,6 +110,7 @@ def simulate(
     tool=None,
     motion=None,
     via_approx: Approximation = VIA_APPROX,
+    acc_percent: float = 100.0,
 ) -> Simulation:
     """Simulate start -> via -> end [controller deg] on ``dyn`` under a motion model.
 
@@ -128,7 +130,7 @@ def simulate(
     elif duration is not None:
         raise ValueError(f"the {motion.name} motion sets its own duration; a duration applies to "
                          "the polynomial motion only")
-    segments = program_segments(end, via_deg, vel_percent, via_approx)
+    segments = program_segments(end, via_deg, vel_percent, via_approx, acc_percent)
     run = motion.run(dyn, start, segments, tool=tool, step=step)
     return _from_run(dyn, run, start, via, end, energy_model, tool, desc.speed_deg_s * vel_percent / 100.0,
                      via_deg is not None)
