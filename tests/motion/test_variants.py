@@ -53,6 +53,8 @@ def test_names_pick_a_subset_default_first_and_unknown_names_are_listed():
     desc = load_robot()
     picked = motion_variants(desc, ["wrist_capped"])
     assert [v.name for v in picked] == ["default", "wrist_capped"]
+    text = motion_variants(desc, "replan, wrist_capped")  # as --variants a,b gives it
+    assert [v.name for v in text] == ["default", "wrist_capped", "replan"]  # the description's order
     with pytest.raises(ValueError, match=r"'nonesuch'.*known: default, .*wrist_capped"):
         motion_variants(desc, ["nonesuch"])
 
@@ -207,3 +209,40 @@ def test_optimize_with_an_invalid_motion_table_fails_the_move_naming_the_key(tmp
     assert [m["status"] for m in moves] == ["failed"]
     assert "bad.toml: [motion] acc_torque_share must be in (0, 1]" in json.dumps(moves)
     assert "polynomial" not in json.dumps(moves)
+
+
+def test_the_variants_share_the_arms_models_and_keep_their_own_description():
+    desc = load_robot()
+    dyns = [build_dynamics(v.desc) for v in motion_variants(desc)]
+    assert len({id(d.model) for d in dyns}) == 1  # one Pinocchio build for the whole set
+    assert all(d.desc is v.desc for d, v in zip(dyns, motion_variants(desc), strict=True))
+    wet = {v.name: d.friction for v, d in zip(motion_variants(desc), dyns, strict=True)}
+    assert np.allclose(wet["friction_plus_25"].coulomb_nm, 1.25 * wet["default"].coulomb_nm)
+    # another arm (a field other than raw changed) is built on its own
+    other = dataclasses.replace(desc, rated_payload_kg=100.0)
+    assert build_dynamics(other).model is not dyns[0].model
+
+
+def test_the_study_tool_regenerates_the_stored_constants():
+    """tools/study_controller_model.py --variants re-runs both fits (k, and the friction scale or
+    the timing threshold) and prints the toml lines: they are the stored ones."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    names = ["wrist_capped", "friction_plus_25"]
+    out = subprocess.run([sys.executable, str(root / "tools" / "study_controller_model.py"), "--variants",
+                          *names], capture_output=True, text=True, check=True, cwd=root).stdout
+    lines = out[out.index("toml lines"):].splitlines()
+    for v in motion_variants(load_robot(), names)[1:]:
+        block = lines[lines.index(f"# {v.name}") + 1:]
+        block = block[:next((i for i, x in enumerate(block) if x.startswith("#")), len(block))]
+        printed = dict(x.split(" = ") for x in block)
+        motion = v.desc.raw["motion"]
+        assert float(printed["acc_torque_share"]) == motion["acc_torque_share"]
+        share = float(printed.get("thesis_timing_power_share", 0.06))
+        assert share == motion.get("thesis_timing_power_share", 0.06)
+        stored = [e for e in load_robot().raw["motion"]["variant"] if e["name"] == v.name][0]
+        assert float(printed.get("friction_scale", 1.0)) == stored.get("friction_scale", 1.0)
+    assert out.count(" yes\n") == 3  # default and both: members
