@@ -38,9 +38,10 @@ from .krl.flow import analyse_program
 from .krl.parse import parse_program
 from .motion.duration import estimate_duration
 from .motion.models import effective_motion, has_motion_data, motion_model
-from .motion.plausible import saving_notes
+from .motion.plausible import artefact_note, saving_notes
 from .motion.simulate import simulate_motion
-from .optimize.executed import MoveSpec, time_budget
+from .motion.variants import motion_variants
+from .optimize.executed import ModelCase, MoveSpec, time_budget
 from .optimize.limits import path_deviation_mm
 from .optimize.move import optimize_move
 from .results import FileResult, MoveResult
@@ -49,7 +50,12 @@ from .robot.payload import DefaultLoadWarning
 from .safety import as_written, check_written, unsafe_result
 from .selection import SKIP_REASON, selected_motions, skipped_by_flag
 
-SAVING_THRESHOLD_J = 0.5  # below this a via point is not worth writing
+# A via point is written only when it saves at least the larger of these. 5 J is what a move
+# draws in a few ms of holding power alone; 1 % of the move is below what the motion and
+# friction models resolve (the calibrated controller model misses measured durations and
+# energies by a few %): a smaller saving is a figure of the model, not of the robot.
+SAVING_THRESHOLD_J = 5.0
+SAVING_THRESHOLD_SHARE = 0.01
 AXES = tuple(f"a{i}" for i in range(1, 7))
 
 
@@ -78,6 +84,11 @@ class Settings:
     cell: str | None = None  # cell.toml with obstacles and clearance
     hints: str | None = None  # --hints: the project file (default: krlopt.toml at each input root)
     soft_limit_margin_deg: float = 0.0  # kept inside a backup's $SOFTN_END/$SOFTP_END [deg]
+    # third wave: robust optimisation over the controller variants (docs/robust.md)
+    # --nominal (for now the default: robust costs ~1.5 s CPU a move and on the thesis cell no via holds in
+    # all nine variants; docs/robust.md): the default controller model alone
+    nominal: bool = True
+    variants: tuple[str, ...] | None = None  # --variants a,b (None: every variant of the robot)
 
 
 @dataclass
@@ -206,11 +217,12 @@ def _optimise_resolved(program, motion, settings: Settings, record: MoveResult, 
     slack = float(flag_opts.get("slack", settings.slack_s))
     # a lower VEL/ACC of the via needs a PDAT of its own: only inline forms get one
     slow_via = slack > 0 and motion.inline_form is not None and motion.kind == "PTP" and existing is None
+    cases = None if motion_name == "polynomial" else _model_cases(desc, dyn, model, settings, ctx_end.load)
     result = optimize_move(dyn, model, start.axes, end.axes, spec, step=settings.step_s,
                            energy_model=settings.energy_model,
                            time_tolerance=settings.time_tolerance, slack_s=slack, slow_via=slow_via,
                            tool=ctx_end.tool, max_deviation_mm=max_dev, adjust=settings.adjust,
-                           extra_limits=limits, written=as_written, original=original)
+                           extra_limits=limits, written=as_written, original=original, cases=cases)
     original = result.original  # the optimiser's evaluation of the original program (executed motions)
     before = simulate_motion(dyn, model, start.axes, spec.original(end.axes), settings.step_s,
                              settings.energy_model, ctx_end.tool,
@@ -258,17 +270,70 @@ def _optimise_resolved(program, motion, settings: Settings, record: MoveResult, 
         _fill_clearance(record, cell, desc, checked.q, ctx_end.tool)
     _fill_energies(record, result.energy_initial_j, checked.energies[settings.energy_model])
     record.speed_margin_min_deg_s = _round(written.speed_margin_min_deg_s, 3)
-    if not record.saving_j or record.saving_j < settings.min_saving_j:
-        record.status = "unchanged"
-        record.reason = f"no saving above {settings.min_saving_j} J: the original path is kept"
+    notes = saving_notes(before, checked, settings.energy_model)
+    why_not = _not_worth_writing(record, before, checked, settings)
+    if why_not:
+        record.status, record.via = "unchanged", None
+        record.reason = "; ".join([n for n in [note] if n] + [why_not])
+        record.energy_optimized_j, record.saving_j, record.saving_pct = record.energy_initial_j, 0.0, 0.0
         return None
     _fill_durations(record, result.duration_before_s, written.duration_s)
+    _fill_ranges(record, result.variants)
     record.status = "optimized"
-    record.reason = "; ".join([n for n in [note] if n] + saving_notes(before, checked, settings.energy_model))
+    record.reason = "; ".join([n for n in [note] if n] + notes)
     if written.vel_percent is not None or written.acc_percent is not None:
         record.notes.append(f"via PDAT VEL {written.vel_percent or spec.vel_percent:g} %, "
                             f"ACC {written.acc_percent or spec.acc_percent:g} % (slack {slack:g} s)")
     return via, written.vel_percent, written.acc_percent
+
+
+def _model_cases(desc, dyn, model, settings: Settings, payload):
+    """The controller variants the via must hold on (nominal first), or None with --nominal."""
+    if settings.nominal:
+        return None
+    variants = motion_variants(desc, settings.variants)
+    cases = [ModelCase(variants[0].name, dyn, model)]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DefaultLoadWarning)
+        for v in variants[1:]:
+            vdyn = build_dynamics(v.desc, inertia=settings.inertia, payload=payload,
+                                  compensation=settings.compensation, model=settings.model,
+                                  friction=settings.friction)
+            cases.append(ModelCase(v.name, vdyn, model))
+    return cases
+
+
+def _fill_ranges(record: MoveResult, variants) -> None:
+    """[min, max] over the controller variants of saving %, time change and energy after; the
+    worst time change is the move's ``time_change_s``."""
+    if len(variants) < 2:
+        return
+    saving = [100.0 * (1.0 - v["energy_optimized_j"] / v["energy_initial_j"]) if v["energy_initial_j"] > 0
+              else 0.0 for v in variants]
+    change = [v["duration_after_s"] - v["duration_before_s"] for v in variants]
+    after = [v["energy_optimized_j"] for v in variants]
+    record.saving_pct_range = [round(min(saving), 3), round(max(saving), 3)]
+    record.time_change_range_s = [round(min(change), 4), round(max(change), 4)]
+    record.energy_optimized_range_j = [round(min(after), 3), round(max(after), 3)]
+    saved = [v["energy_initial_j"] - v["energy_optimized_j"] for v in variants]
+    record.saving_range_j = [round(min(saved), 3), round(max(saved), 3)]
+    record.variants = [v["name"] for v in variants]
+    record.time_change_s = round(max(max(change), record.time_change_s or 0.0), 4)
+
+
+def _not_worth_writing(record: MoveResult, before, after, settings: Settings) -> str | None:
+    """Why the checked via point is not written (its saving is a model artefact, or below
+    ``--min-saving`` J and :data:`SAVING_THRESHOLD_SHARE` of the move), or None."""
+    saving = record.saving_j or 0.0
+    artefact = artefact_note(before, after, settings.energy_model)
+    if artefact:
+        return f"{artefact}: the original path is kept"
+    threshold = max(settings.min_saving_j, SAVING_THRESHOLD_SHARE * (record.energy_initial_j or 0.0))
+    if saving < threshold:
+        return (f"the via point saves {saving:.1f} J, below the {threshold:.1f} J worth writing "
+                f"(--min-saving {settings.min_saving_j:g} J, {100 * SAVING_THRESHOLD_SHARE:g} % of the "
+                "move): the original path is kept")
+    return None
 
 
 def _record_existing_via(program, via_motion, desc, dyn, start, end, model, spec, tool, settings,

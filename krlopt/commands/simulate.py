@@ -50,6 +50,44 @@ def _tool_option(text: str | None) -> Frame | None:
     return None if text is None else _frame(parse_aggregate_option(text, "--tool"), "--tool")
 
 
+def _power_timed(dyn, sim) -> float | None:
+    """The duration as the thesis timed its moves: between the crossings of the description's
+    ``thesis_timing_power_share`` of the peak rigid-body power (None without that share)."""
+    from ..motion.controller import threshold_timed
+
+    share = dyn.desc.raw.get("motion", {}).get("thesis_timing_power_share")
+    if share is None:
+        return None
+    qd = np.radians(sim.qd)  # the calibration times the rigid-body power (friction fitted after)
+    rigid = (sim.power - dyn.friction_torques(qd) * qd).sum(axis=1)
+    return float(threshold_timed(sim.t, rigid, float(share)))
+
+
+def _variant_figures(dyn, variant_dyn, run_variant) -> dict:
+    """Each controller variant's duration (to standstill, and power-timed) and energy, and their
+    ranges: ``variants`` and ``duration_range_s``, ``duration_power_timed_range_s``, ``energy_range_j``."""
+    from ..motion.controller import ControllerMotion
+    from ..motion.variants import motion_variants
+
+    rows = []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DefaultLoadWarning)
+        for v in motion_variants(dyn.desc):
+            vdyn = dyn if v.desc is dyn.desc else variant_dyn(v.desc)
+            vsim = run_variant(vdyn, ControllerMotion.from_description(v.desc))
+            rows.append({"name": v.name, "duration_s": float(vsim.duration_s),
+                         "duration_power_timed_s": _power_timed(vdyn, vsim),
+                         "energy_j": float(vsim.energy_j)})
+
+    def span(key):
+        values = [r[key] for r in rows if r[key] is not None]
+        return [min(values), max(values)] if values else None
+
+    return {"variants": rows, "duration_range_s": span("duration_s"),
+            "duration_power_timed_range_s": span("duration_power_timed_s"),
+            "energy_range_j": span("energy_j")}
+
+
 def _table(summary: dict) -> str:
     lines = [
         f"energy        {summary['energy_j']:10.1f} J ({summary['energy_model']})",
@@ -62,6 +100,17 @@ def _table(summary: dict) -> str:
         lines.append(f"timed         {summary['duration_power_timed_s']:10.3f} s between the crossings of "
                      f"{100 * summary['power_timing_share']:.0f} % of the peak rigid-body power (how "
                      "the thesis timed its measured moves; the calibration's measure)")
+    if len(summary.get("variants", [])) > 1:
+        lines.append("variant                   to standstill [s]  power-timed [s]  energy [J]")
+        for v in summary["variants"]:
+            timed = "-" if v["duration_power_timed_s"] is None else f"{v['duration_power_timed_s']:.3f}"
+            lines.append(f"  {v['name']:<24}{v['duration_s']:17.3f}  {timed:>15}  {v['energy_j']:10.1f}")
+        lo, hi = summary["duration_range_s"]
+        elo, ehi = summary["energy_range_j"]
+        timed = summary.get("duration_power_timed_range_s")
+        lines.append(f"  {'range':<24}{lo:8.3f}-{hi:.3f}  "
+                     + ("" if timed is None else f"{timed[0]:.3f}-{timed[1]:.3f}  ")
+                     + f"{elo:.1f}-{ehi:.1f}")
     rows = [
         ("axis", [f"A{i}" for i in range(1, 7)]),
         ("energy J", summary["energy_per_axis_j"]),
@@ -125,6 +174,9 @@ def _table(summary: dict) -> str:
 @click.option("--tool", "tool_text", default=None, help="Tool frame {X ..,...,C ..} for the TCP deviation.")
 @click.option("--vel", "vel_percent", type=click.FloatRange(0, 100, min_open=True), default=100.0,
               show_default=True, help="VEL [%] of the move: scales the speed limits.")
+@click.option("--acc", "acc_percent", type=click.FloatRange(0, 100, min_open=True), default=100.0,
+              show_default=True,
+              help="ACC [%] of the move (the controller's motion; the polynomial ignores it).")
 @click.option("--optimize", "do_optimize", is_flag=True, help="Also optimise the via point.")
 @click.option("--max-deviation", "max_deviation_mm", type=click.FloatRange(0, min_open=True), default=None,
               callback=finite,
@@ -146,7 +198,8 @@ def _table(summary: dict) -> str:
 @click.option("--plot", "plot_path", type=click.Path(dir_okay=False), default=None,
               help="Write a PNG: axis angles, speeds against limits, power.")
 def command(start_text, end_text, via_text, no_via, motion_name, cdis_mm, duration, step, robot, inertia,
-            model, energy_model, no_compensation, no_friction, payload, tool_text, vel_percent, do_optimize,
+            model, energy_model, no_compensation, no_friction, payload, tool_text, vel_percent, acc_percent,
+            do_optimize,
             max_deviation_mm, adjust, no_limits, time_tolerance, slack_s, tradeoff_text, fmt,
             plot_path) -> None:
     """Simulate one PTP move (through a via point) and print its energy and duration.
@@ -193,24 +246,31 @@ def command(start_text, end_text, via_text, no_via, motion_name, cdis_mm, durati
             elif via is None:
                 via_source = "none"
         sim = simulate(dyn, start, end, via, duration, step, energy_model, vel_percent, tool,
-                       motion=motion, via_approx=Approximation("cdis", cdis_mm))
+                       motion=motion, via_approx=Approximation("cdis", cdis_mm), acc_percent=acc_percent)
         summary = sim.summary()
         summary["via_source"] = via_source  # given | midpoint (the default without --via) | none
         share = dyn.desc.raw.get("motion", {}).get("thesis_timing_power_share")
         if share is not None and motion is not None:  # the controller motion's calibration measure
-            from ..motion.controller import threshold_timed
-
-            qd = np.radians(sim.qd)  # the calibration times the rigid-body power (friction fitted after)
-            rigid = (sim.power - dyn.friction_torques(qd) * qd).sum(axis=1)
-            summary["duration_power_timed_s"] = threshold_timed(sim.t, rigid, float(share))
+            summary["duration_power_timed_s"] = _power_timed(dyn, sim)
             summary["power_timing_share"] = float(share)
+        if motion is not None:
+            def variant_dyn(desc):
+                return build_dynamics(desc, inertia=inertia, payload=load, compensation=not no_compensation,
+                                      model=model, friction=not no_friction)
+
+            def run_variant(vdyn, vmotion):
+                return simulate(vdyn, start, end, via, None, step, energy_model, vel_percent, tool,
+                                motion=vmotion, via_approx=Approximation("cdis", cdis_mm),
+                                acc_percent=acc_percent)
+
+            summary.update(_variant_figures(dyn, variant_dyn, run_variant))
         optimized = None
         if do_optimize:
             from ..motion.base import PolynomialMotion
             from ..optimize.move import optimize_move
 
             model = motion if motion is not None else PolynomialMotion(sim.duration_s)
-            spec = MoveSpec(vel_percent)
+            spec = MoveSpec(vel_percent, acc_percent)
             res = optimize_move(dyn, model, start, end, spec, step=step,
                                 energy_model=energy_model, time_tolerance=time_tolerance,
                                 slack_s=slack_s, limits=not no_limits,
