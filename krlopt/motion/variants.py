@@ -27,7 +27,7 @@ from ..robot.description import RobotDescription
 from .controller import MOTION_KEYS, MotionDataError, motion_parameters
 
 DEFAULT = "default"
-_OWN_KEYS = ("name", "source", "friction_scale")
+_OWN_KEYS = ("name", "source", "friction_scale", "member")
 _FRICTION_SCALED = ("coulomb_nm", "viscous_nms", "static_nm")
 
 
@@ -39,6 +39,9 @@ class ControllerVariant:
     name: str
     source: str
     desc: RobotDescription = dataclasses.field(repr=False)
+    # False: stored for studies and picked only by name (``--variants``), not in the set a via
+    # point must hold on; its ``source`` says why (``member = false`` in the description)
+    member: bool = True
 
 
 # per description object (kept alive by the entry, so its id stays unique): the same variant
@@ -48,8 +51,9 @@ _CACHE: dict[int, tuple[RobotDescription, list[ControllerVariant]]] = {}
 
 def motion_variants(desc: RobotDescription, names=None) -> list[ControllerVariant]:
     """The description's controller variants, ``default`` first; ``names`` (an iterable of
-    names, a comma-separated text as ``--variants a,b`` gives it, or None for all) picks some,
-    in the description's order, ``default`` always first.
+    names, a comma-separated text as ``--variants a,b`` gives it, or None for every member of the
+    set) picks some, in the description's order, ``default`` always first. A variant stored with
+    ``member = false`` comes only by name.
 
     Raises :class:`MotionDataError` (a ValueError) naming the file and the variant for a bad
     entry, and a ValueError listing the known names for an unknown one.
@@ -59,7 +63,7 @@ def motion_variants(desc: RobotDescription, names=None) -> list[ControllerVarian
         entry = _CACHE[id(desc)] = (desc, _build(desc))
     every = entry[1]
     if names is None:
-        return list(every)
+        return [v for v in every if v.member]
     wanted = [str(n).strip() for n in (names.split(",") if isinstance(names, str) else names)]
     known = [v.name for v in every]
     unknown = [n for n in wanted if n not in known]
@@ -69,8 +73,14 @@ def motion_variants(desc: RobotDescription, names=None) -> list[ControllerVarian
     return [v for v in every if v.name == DEFAULT or v.name in wanted]
 
 
+def stored_variants(desc: RobotDescription) -> list[ControllerVariant]:
+    """Every variant the description stores, members of the set or not, ``default`` first."""
+    motion_variants(desc)
+    return list(_CACHE[id(desc)][1])
+
+
 def variant_names(desc: RobotDescription) -> list[str]:
-    """The names of :func:`motion_variants`, ``default`` first."""
+    """The names of :func:`motion_variants` (the members of the set), ``default`` first."""
     return [v.name for v in motion_variants(desc)]
 
 
@@ -103,8 +113,11 @@ def _build(desc: RobotDescription) -> list[ControllerVariant]:
                                       "only a source line")
             out[0] = ControllerVariant(DEFAULT, source, desc)
             continue
+        member = entry.get("member", True)
+        if not isinstance(member, bool):
+            raise MotionDataError(f"{where}: member must be true or false, got {member!r}")
         seen.add(name)
-        out.append(ControllerVariant(name, source, _variant_description(desc, entry, where)))
+        out.append(ControllerVariant(name, source, _variant_description(desc, entry, where), member))
     return out
 
 
