@@ -85,9 +85,9 @@ class Settings:
     hints: str | None = None  # --hints: the project file (default: krlopt.toml at each input root)
     soft_limit_margin_deg: float = 0.0  # kept inside a backup's $SOFTN_END/$SOFTP_END [deg]
     # third wave: robust optimisation over the controller variants (docs/robust.md)
-    # --nominal (for now the default: robust costs ~1.5 s CPU a move and on the thesis cell no via holds in
-    # all nine variants; docs/robust.md): the default controller model alone
-    nominal: bool = True
+    # --nominal: the default controller model alone (robust, over every member of the variant set,
+    # is the default)
+    nominal: bool = False
     variants: tuple[str, ...] | None = None  # --variants a,b (None: every variant of the robot)
 
 

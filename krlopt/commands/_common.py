@@ -167,6 +167,39 @@ def motion_options(func):
     return func
 
 
+def variant_options(func):
+    """--robust/--nominal and --variants: the controller variants a command runs (docs/robust.md)."""
+    options = (
+        click.option("--robust/--nominal", default=True, show_default=True,
+                     help="--robust: run every controller variant of the robot description (a via point "
+                          "must keep its time budget and every limit, and save energy, in each; objective: "
+                          "the smallest saving); --nominal: the default controller model alone."),
+        click.option("--variants", "variant_names", default=None, metavar="A,B",
+                     help="The controller variants to run (default: every member of the description's "
+                          "set; 'default' is always one; a variant outside the set only by name). "
+                          "Implies --robust."),
+    )
+    for option in reversed(options):
+        func = option(func)
+    return func
+
+
+def variant_choice(robot, robust: bool, variant_names: str | None) -> dict:
+    """``nominal`` and ``variants`` for :class:`~krlopt.pipeline.Settings` from --robust/--nominal and
+    --variants; an unknown variant is a usage error before any file is read."""
+    if variant_names is None:
+        return {"nominal": not robust, "variants": None}
+    from ..motion.variants import motion_variants
+    from ..robot.description import load_robot
+
+    variants = tuple(n.strip() for n in variant_names.split(",") if n.strip())
+    try:
+        motion_variants(load_robot(robot), variants)
+    except ValueError as exc:
+        raise click.UsageError(str(exc)) from None
+    return {"nominal": False, "variants": variants}
+
+
 def implied_motion(name: str | None, model: str, duration) -> str:
     """The motion model of a command: explicit, or implied (--model thesis2023 and --duration:
     the polynomial; else the controller's)."""

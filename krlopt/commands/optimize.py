@@ -10,7 +10,7 @@ from ..batch import run_batch
 from ..pipeline import SAVING_THRESHOLD_J, SAVING_THRESHOLD_SHARE, Settings
 from ..report.moves import batch_document, moves_table, summary_line
 from ..robot.description import load_robot
-from ._common import dynamics_options, finite, json_dumps, motion_options
+from ._common import dynamics_options, finite, json_dumps, motion_options, variant_choice, variant_options
 
 
 @click.command("optimize")
@@ -39,13 +39,7 @@ from ._common import dynamics_options, finite, json_dumps, motion_options
               help="Write a via point only when it saves at least J, and at least "
                    f"{100 * SAVING_THRESHOLD_SHARE:g} % of the move (a smaller saving is a figure of the "
                    "model); a saving that is a model artefact at the grid is never written.")
-@click.option("--robust/--nominal", default=False, show_default=True,
-              help="--robust: a via point must keep its time budget and every limit, and save energy, in "
-                   "every controller variant of the robot (objective: the smallest saving); --nominal: "
-                   "the default controller model alone (docs/robust.md).")
-@click.option("--variants", "variant_names", default=None, metavar="A,B",
-              help="The controller variants a via point must hold on (default: every variant the robot "
-                   "description has; 'default' is always one).")
+@variant_options
 @click.option("--update", is_flag=True, help="Re-optimise via points krlopt wrote before, in place.")
 @click.option("--jobs", "n_jobs", type=click.IntRange(min=1), default=None,
               help="Worker processes [default: all cores].")
@@ -79,16 +73,8 @@ def command(paths, outdir, all_ptp, robot, inertia, model, energy_model, motion,
                                "upward): use it with --dry-run only, never to write programs")
     if adjust is not None and motion != "polynomial" and model != "thesis2023":
         raise click.UsageError("--adjust thesis reproduces the thesis' polynomial: add --motion polynomial")
-    desc = load_robot(robot)  # a bad --robot is a usage error before any file is read
-    variants = None if variant_names is None else \
-        tuple(n.strip() for n in variant_names.split(",") if n.strip())
-    if variants is not None:  # --variants implies --robust
-        from ..motion.variants import motion_variants
-
-        try:
-            motion_variants(desc, variants)
-        except ValueError as exc:
-            raise click.UsageError(str(exc)) from None
+    load_robot(robot)  # a bad --robot is a usage error before any file is read
+    chosen = variant_choice(robot, robust, variant_names)
     if cell_path is not None:
         from ..cell import load_cell
 
@@ -100,7 +86,7 @@ def command(paths, outdir, all_ptp, robot, inertia, model, energy_model, motion,
                         adjust=adjust, cell=None if cell_path is None else str(cell_path),
                         soft_limit_margin_deg=soft_limit_margin, motion=motion,
                         time_tolerance=time_tolerance, slack_s=slack_s, min_saving_j=min_saving_j,
-                        nominal=not robust and variants is None, variants=variants, hints=hints_path)
+                        hints=hints_path, **chosen)
     batch = run_batch(list(paths), outdir, settings, config=config_path, n_jobs=n_jobs,
                       scheduler=scheduler, report_path=report_path, progress=progress)
     if fmt == "json":

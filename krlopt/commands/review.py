@@ -8,7 +8,7 @@ import click
 
 from ..errors import where
 from ..pipeline import Settings
-from ._common import dynamics_options, motion_options
+from ._common import dynamics_options, motion_options, variant_choice, variant_options
 
 
 @click.command("review")
@@ -18,6 +18,7 @@ from ._common import dynamics_options, motion_options
               help="The HTML page to write (replaced atomically).")
 @dynamics_options()
 @motion_options
+@variant_options
 @click.option("--tradeoff", "tradeoff_text", default="0,0.05,0.1,0.2", show_default=True, metavar="S,S,...",
               help="Time budgets [s beyond the original] of each move's time-energy curve ('' for none).")
 @click.option("--cell", "cell_path", type=click.Path(path_type=Path, dir_okay=False), default=None,
@@ -27,7 +28,8 @@ from ._common import dynamics_options, motion_options
               help="Worker processes for the moves [default: all cores].")
 @click.option("--progress/--no-progress", default=True, help="Progress bar on stderr (on a terminal).")
 def command(orig: Path, out: Path, page: Path, robot, inertia, model, energy_model, motion, time_tolerance,
-            slack_s, no_compensation, no_friction, tradeoff_text, cell_path, n_jobs, progress) -> None:
+            slack_s, robust, variant_names, no_compensation, no_friction, tradeoff_text, cell_path, n_jobs,
+            progress) -> None:
     """Write a review page of the via points krlopt put into OUT (compared with ORIG).
 
     Per move: the numbers (energy before/after, saving, speed margins, peak torques, TCP
@@ -58,7 +60,8 @@ def command(orig: Path, out: Path, page: Path, robot, inertia, model, energy_mod
     settings = Settings(robot=robot, inertia=inertia, model=model, energy_model=energy_model,
                         compensation=not no_compensation, friction=not no_friction,
                         cell=None if cell_path is None else str(cell_path), motion=motion,
-                        time_tolerance=time_tolerance, slack_s=slack_s)
+                        time_tolerance=time_tolerance, slack_s=slack_s,
+                        **variant_choice(robot, robust, variant_names))
     from ..execute import default_jobs
 
     data = _collect(orig, out, settings, slacks, default_jobs() if n_jobs is None else n_jobs, progress)

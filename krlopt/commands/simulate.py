@@ -18,6 +18,8 @@ from ._common import (
     implied_motion,
     json_dumps,
     parse_aggregate_option,
+    variant_choice,
+    variant_options,
 )
 
 
@@ -63,7 +65,7 @@ def _power_timed(dyn, sim) -> float | None:
     return float(threshold_timed(sim.t, rigid, float(share)))
 
 
-def _variant_figures(dyn, variant_dyn, run_variant) -> dict:
+def _variant_figures(dyn, variant_dyn, run_variant, names=None) -> dict:
     """Each controller variant's duration (to standstill, and power-timed) and energy, and their
     ranges: ``variants`` and ``duration_range_s``, ``duration_power_timed_range_s``, ``energy_range_j``."""
     from ..motion.controller import ControllerMotion
@@ -72,7 +74,7 @@ def _variant_figures(dyn, variant_dyn, run_variant) -> dict:
     rows = []
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DefaultLoadWarning)
-        for v in motion_variants(dyn.desc):
+        for v in motion_variants(dyn.desc, names):
             vdyn = dyn if v.desc is dyn.desc else variant_dyn(v.desc)
             vsim = run_variant(vdyn, ControllerMotion.from_description(v.desc))
             rows.append({"name": v.name, "duration_s": float(vsim.duration_s),
@@ -194,14 +196,15 @@ def _table(summary: dict) -> str:
 @click.option("--tradeoff", "tradeoff_text", default=None, metavar="S,S,...",
               help="With --optimize: the best energy at each time budget (seconds beyond the original), "
                    "e.g. 0,0.05,0.1,0.2.")
+@variant_options
 @format_option
 @click.option("--plot", "plot_path", type=click.Path(dir_okay=False), default=None,
               help="Write a PNG: axis angles, speeds against limits, power.")
 def command(start_text, end_text, via_text, no_via, motion_name, cdis_mm, duration, step, robot, inertia,
             model, energy_model, no_compensation, no_friction, payload, tool_text, vel_percent, acc_percent,
             do_optimize,
-            max_deviation_mm, adjust, no_limits, time_tolerance, slack_s, tradeoff_text, fmt,
-            plot_path) -> None:
+            max_deviation_mm, adjust, no_limits, time_tolerance, slack_s, tradeoff_text, robust,
+            variant_names, fmt, plot_path) -> None:
     """Simulate one PTP move (through a via point) and print its energy and duration.
 
     Axis values are KRL aggregates in controller degrees, e.g.
@@ -253,7 +256,8 @@ def command(start_text, end_text, via_text, no_via, motion_name, cdis_mm, durati
         if share is not None and motion is not None:  # the controller motion's calibration measure
             summary["duration_power_timed_s"] = _power_timed(dyn, sim)
             summary["power_timing_share"] = float(share)
-        if motion is not None:
+        chosen = variant_choice(robot, robust, variant_names)
+        if motion is not None and not chosen["nominal"]:
             def variant_dyn(desc):
                 return build_dynamics(desc, inertia=inertia, payload=load, compensation=not no_compensation,
                                       model=model, friction=not no_friction)
@@ -263,7 +267,7 @@ def command(start_text, end_text, via_text, no_via, motion_name, cdis_mm, durati
                                 motion=vmotion, via_approx=Approximation("cdis", cdis_mm),
                                 acc_percent=acc_percent)
 
-            summary.update(_variant_figures(dyn, variant_dyn, run_variant))
+            summary.update(_variant_figures(dyn, variant_dyn, run_variant, chosen["variants"]))
         optimized = None
         if do_optimize:
             from ..motion.base import PolynomialMotion
