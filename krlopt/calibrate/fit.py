@@ -43,6 +43,8 @@ CAP_AXES = (3, 4, 5)
 # moves (a moving average of T and jerk ramps of T shape a profile alike), so it is kept
 FIT_JERK = False
 FULL_NFEV, SHORT_NFEV = 60, 12  # evaluations: the first and the best structure / the others
+# a superposed blend is fitted and written with the physical rule that the controller never
+# commands an axis beyond its speed limit (the next motion starts later where the sum would)
 
 
 @dataclass
@@ -173,7 +175,8 @@ class _Problem:
         half = x[at["blend_not_before"]] if self.fit_blend else self.base.blend_not_before
         return dataclasses.replace(self.base, acc_torque_share=float(k), acceleration_cap_deg_s2=caps,
                                    setpoint_filter_s=float(filt), jerk_deg_s3=self.jerk0 * js,
-                                   blend_not_before=float(half), setpoint_filter=self.form, blend=self.blend)
+                                   blend_not_before=float(half), setpoint_filter=self.form, blend=self.blend,
+                                   blend_within_speed_limits=True)
 
     def simulate(self, par, case):
         return ControllerMotion(par).run(case.dyn, case.start, list(case.run.segments), tool=case.run.tool,
@@ -377,7 +380,8 @@ def calibrate(recordings_and_runs, desc, forms=FORMS, blends=None) -> Calibratio
               "setpoint_filter": par.setpoint_filter,
               "setpoint_filter_s": round(float(par.setpoint_filter_s), 5),
               "jerk_deg_s3": [round(float(v), 1) for v in par.jerk_deg_s3],
-              "blend": par.blend, "blend_not_before": round(float(par.blend_not_before), 4)}
+              "blend": par.blend, "blend_not_before": round(float(par.blend_not_before), 4),
+              "blend_within_speed_limits": True}
     friction = None
     fr = fit_friction(cases, desc)
     if fr is not None:

@@ -36,6 +36,11 @@ moving state):
     speeds within the limits, as the first motion brakes from there);
   - ``"replan"``: ruckig replans all six axes from the moving state, each axis limited by the
     larger of its limits in the two synchronous PTPs it blends (``blend_limits``);
+
+  with ``blend_within_speed_limits = true`` (default false) a superposed blend never commands an
+  axis faster than its speed limit (x the larger VEL % of the two motions): where the summed
+  speeds would exceed it, the next motion starts later, at the first time (on a 1 ms grid) from
+  which the sum stays within the limits (a replan keeps them by construction);
 * **setpoint filter** ``$DEF_FLT_PTP`` (its type is not published): ``setpoint_filter``
   ``"moving_average"`` (default: over the last ``setpoint_filter_s`` of the planned setpoints,
   evaluated exactly, q_f = (P(t) - P(t - T)) / T with P the integral of the piecewise-cubic
@@ -99,6 +104,7 @@ class MotionParameters:
     acc_percent_exponent: np.ndarray | None = None  # (6,) p: a x (ACC / 100)^p; None: linear (p = 1)
     vel_knee_percent: np.ndarray | None = None  # (6,) VEL % from which the full acceleration applies
     vel_exponent: np.ndarray | None = None  # (6,) e: below the knee a x (VEL / knee)^e (2: constant distance)
+    blend_within_speed_limits: bool = False  # a superposed blend delays the next motion to keep the speeds
 
 
 FILTERS = ("moving_average", "first_order", "second_order", "none")
@@ -115,7 +121,7 @@ ACCELERATIONS = ("torque_directional", "torque", "torque_rotor", "planning")
 MOTION_KEYS = ("jerk_deg_s3", "setpoint_filter", "setpoint_filter_s", "standstill_tolerance_deg",
                "apo_dis_ptp_deg", "blend_not_before", "blend", "acceleration", "acceleration_cap_deg_s2",
                "acc_torque_share", "thesis_timing_power_share", "acc_percent_exponent",
-               "vel_acceleration_knee_percent", "vel_acceleration_exponent")
+               "vel_acceleration_knee_percent", "vel_acceleration_exponent", "blend_within_speed_limits")
 
 
 class MotionDataError(RobotError, ValueError):
@@ -188,6 +194,10 @@ def motion_parameters(desc) -> MotionParameters:
             raise MotionDataError(f"{desc.path}: [motion] thesis_timing_power_share must be in (0, 1), "
                                   f"got {timing!r}")
     kind = _word(table, "setpoint_filter", "moving_average", FILTERS, desc)
+    within = table.get("blend_within_speed_limits", False)
+    if not isinstance(within, bool):
+        raise MotionDataError(f"{desc.path}: [motion] blend_within_speed_limits must be true or false, "
+                              f"got {within!r}")
     blend = _word(table, "blend", "superpose", BLENDS, desc)
     accel = _word(table, "acceleration", "torque", ACCELERATIONS, desc)
     rotor = ratio = None
@@ -231,6 +241,7 @@ def motion_parameters(desc) -> MotionParameters:
         setpoint_filter=kind, standstill_tolerance_deg=tol, blend=blend,
         acceleration=accel, rotor_inertia_kgm2=rotor, gear_ratio=ratio, acceleration_cap_deg_s2=cap,
         acc_percent_exponent=acc_exp, vel_knee_percent=knee, vel_exponent=vel_exp,
+        blend_within_speed_limits=within,
     )
 
 
@@ -677,19 +688,26 @@ class ControllerMotion:
         sources = []
         t0, end = 0.0, 0.0
         switches, plan_s, begins = [], [], []
+        blended_from = None  # (the previous motion's setpoint, its start, its end, its VEL %)
         for n, seg in enumerate(segments):
-            begins.append(t0)
             vmax = par.speed_deg_s * (seg.vel_percent / 100.0)
             pieces, dur = planner.plan((points[n], zero, zero), targets[n], vmax, acc[n], n)
             plan_s.append(dur)
             alone = _with_rest(pieces, dur, targets[n])
+            if blended_from is not None and par.blend_within_speed_limits:
+                t0 += _speed_delay(blended_from, _Setpoint(alone), dur, t0, par.speed_deg_s, seg.vel_percent)
+                if switches:
+                    switches[-1] = t0
+            begins.append(t0)
             sources.append((_Setpoint(_with_lead(alone, t0, points[n])), points[n]))
             end = max(end, t0 + dur)
             if n == len(segments) - 1 or not seg.approx.blends or dur == 0.0:
                 t0 += dur
                 switches.append(None)
+                blended_from = None
                 continue
             ts = self._switch_time(desc, _Setpoint(alone), dur, targets[n], seg, par, tool, step)
+            blended_from = (sources[-1][0], t0 + dur, seg.vel_percent)
             t0 += ts
             switches.append(t0)
         return sources, max(end, t0), switches, plan_s, begins
@@ -726,6 +744,32 @@ class ControllerMotion:
             return float(grid[0])
         d0, d1 = dist[k - 1], dist[k]  # linear interpolation of the crossing
         return float(grid[k - 1] + (grid[k] - grid[k - 1]) * (d0 - thr) / (d0 - d1))
+
+
+_DELAY_STEP_S = 0.001  # the grid on which a speed-limited blend's delay is searched
+
+
+def _speed_delay(blended_from, nxt, dur: float, t_switch: float, speed, vel_percent) -> float:
+    """The least delay [s] (a multiple of _DELAY_STEP_S) of the next motion's start after the
+    switch time at which the summed speeds of the motion blended from (its setpoint, absolute
+    time, until its end) and the next one (``nxt``, local time, ``dur`` long) stay within each
+    axis' speed limit x the larger VEL % of the two (a small tolerance for the grid)."""
+    prev, prev_end, prev_vel = blended_from
+    limit = speed * max(prev_vel, vel_percent) / 100.0 * (1.0 + 1e-6) + 1e-9
+    h = _DELAY_STEP_S
+    window = max(prev_end - t_switch, 0.0)
+    if window <= 0.0:
+        return 0.0
+    k_max = int(np.ceil(window / h))
+    grid = t_switch + h * np.arange(k_max + 1)
+    _, v_prev, _ = prev.at(grid)  # (K + 1, 6)
+    local = h * np.arange(min(k_max, int(np.ceil(dur / h))) + 1)
+    _, v_next, _ = nxt.at(local)
+    for k in range(k_max + 1):  # the next motion starts at grid[k]
+        m = min(k_max + 1 - k, len(local))
+        if np.all(np.abs(v_prev[k:k + m] + v_next[:m]) <= limit):
+            return h * k
+    return h * k_max
 
 
 def power_timed_duration(dyn, run: SampledMotion, share: float) -> float:
