@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.optimize import least_squares, lsq_linear
+from threadpoolctl import threadpool_limits
 
 from ..motion.controller import BLENDS, ControllerMotion, motion_parameters
 from .recording import ARRIVE_DEG, DEPART_DEG, Recorded, Window, find_windows
@@ -329,8 +330,11 @@ def fit_friction(cases, desc):
 def calibrate(recordings_and_runs, desc, forms=FORMS, blends=None) -> CalibrationResult:
     """Fit the controller model and the friction of ``desc`` to ``[(Recorded, runs), ...]``."""
     cases = cases_of(recordings_and_runs, desc)
-    prob, res, costs = fit_motion(cases, desc, forms, blends)
-    x, sigma = res.x, _uncertainty(res)
+    # one BLAS thread (as the pipeline's workers): the trust region's SVD of the tall Jacobian is
+    # faster so on a shared machine, and its sums do not depend on the thread count
+    with threadpool_limits(limits=1, user_api="blas"):
+        prob, res, costs = fit_motion(cases, desc, forms, blends)
+        x, sigma = res.x, _uncertainty(res)
     par = prob.params(x)
     constants = [Constant("setpoint_filter", 0.0, None, "", f"form: {par.setpoint_filter}"),
                  Constant("blend", 0.0, None, "", f"structure: {par.blend}" if prob.fit_blend

@@ -72,6 +72,7 @@ def test_the_recorded_runs_are_met_and_the_constants_found_where_the_recording_s
     fitted = np.array([by_name[f"coulomb_nm[A{i}]"]["value"] for i in range(1, 7)])
     assert np.all(np.abs(fitted / coulomb - 1) < 0.15), fitted
     assert doc["friction"] is not None and doc["motion"]["blend"] == "superpose"
+    assert doc["motion"]["blend_within_speed_limits"] is True  # the physical rule, fitted and written
 
 
 THESIS_POSES = ("START", "HOME", "P1")
@@ -88,10 +89,12 @@ def test_quick_the_unseen_via_programs_between_the_thesis_poses_hold_on_the_robo
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="#22 done-when NOT met for the wrist-led programs: START->WRIST "
-                   "-0.092 s / +19.9 %, WRIST->HOME +0.033 s (0.030 allowed), WRIST->START +7.3 %: the "
-                   "robot's quintic blend slows down where it would exceed an axis speed, a contour the "
-                   "superposition lacks; the A6 cap is never seen (a lower bound)")
+@pytest.mark.xfail(strict=True, reason="#22 done-when NOT met for three wrist-led programs (figures "
+                   "in docs/calibration.md): START->WRIST -0.050 s / +16.5 %: 0.030 s of it is the robot's "
+                   "quintic blend delaying the next motion longer than the summed speeds need, the energy is "
+                   "the blend's path (the robot's own torque law on the model's path: +17 %); WRIST->HOME "
+                   "+0.033 s (0.030 allowed): the A6 cap the recording never shows (with the robot's 520: "
+                   "-0.012 s); WRIST->START +7.3 %: the blend's path")
 def test_eight_unseen_via_programs_hold_on_the_robot(robot, full_overlay):
     overlay, _ = full_overlay
     rows = errors(robot, overlay, via_programs())
@@ -128,3 +131,43 @@ def thesis_cell_on_robot(robot, overlay, tmp_path):
 def test_the_thesis_cell_optimised_with_the_calibration_saves_on_the_robot(robot, quick_overlay, tmp_path):
     saving, dt = thesis_cell_on_robot(robot, quick_overlay[0], tmp_path)
     assert saving >= 0.08 and dt <= 0.03, (saving, dt)
+
+
+def _program(a, b):
+    return next(p for p in via_programs() if p[:2] == (a, b))
+
+
+def test_what_the_wrist_led_misses_come_from(robot, quick_overlay):
+    """The attribution docs/calibration.md gives, against the robot's truth: WRIST->HOME misses by
+    the A6 cap the recording never shows (the robot's own 520 deg/s^2 makes it hold), and the energy
+    errors are the blend's path, not the torque model: the robot's torque law (rotor inertia,
+    Stribeck friction) on the MODEL's path gives the model's energy within 1 %."""
+    import dataclasses
+
+    from krlopt.motion.base import Approximation, PtpSegment
+    from krlopt.motion.controller import ControllerMotion, motion_parameters
+    from krlopt.motion.simulate import simulate_motion
+    from krlopt.robot.description import load_robot
+    from krlopt.robot.dynamics import build_dynamics
+    from tools.synthetic_robot import Move
+
+    desc = load_robot(quick_overlay[0])
+    dyn, par = build_dynamics(desc), motion_parameters(desc)
+    caps = np.asarray(par.acceleration_cap_deg_s2, float).copy()
+    caps[5] = robot.c.cap_deg_s2[5]
+
+    def sim(program, p):
+        a, b, via = program
+        segs = [PtpSegment(via, approx=Approximation("cdis", 500.0)), PtpSegment(POSES[b])]
+        return simulate_motion(dyn, ControllerMotion(p), POSES[a], segs)
+
+    a, b, via = _program("WRIST", "HOME")
+    t_robot, _ = robot.program(POSES[a], [Move(via, blend=("cdis", 500.0)), Move(POSES[b])])
+    assert sim((a, b, via), par).duration_s - t_robot > 0.02  # the lower bound: slow
+    true_a6 = dataclasses.replace(par, acceleration_cap_deg_s2=caps)
+    assert abs(sim((a, b, via), true_a6).duration_s - t_robot) <= 0.02
+    for pair in (("START", "WRIST"), ("WRIST", "START")):
+        s = sim(_program(*pair), par)
+        power = (robot.torques(s.q, s.qd, s.qdd) * np.radians(s.qd)).sum(axis=1)
+        on_path = float(np.maximum(power, 0.0).sum() * s.energy_dt_s)
+        assert s.energies["dc-bus"] == pytest.approx(on_path, rel=0.01), pair
