@@ -339,7 +339,8 @@ def calibrate(recordings_and_runs, desc, forms=FORMS, blends=None) -> Calibratio
     constants = [Constant("setpoint_filter", 0.0, None, "", f"form: {par.setpoint_filter}"),
                  Constant("blend", 0.0, None, "", f"structure: {par.blend}" if prob.fit_blend
                           else f"{par.blend} (kept: no blended run recorded)")]
-    constants.append(Constant("acc_torque_share", float(x[0]), float(sigma[0]), ""))
+    constants.append(Constant("acc_torque_share", float(x[0]), float(sigma[0]), "",
+                              _share_note(prob, x) if not np.isfinite(sigma[0]) else ""))
     # caps: per axis; where the data cannot see one (it never limits the path), the value written
     # is the least it must be: the largest acceleration that axis used in the fit
     used = np.zeros(6)
@@ -409,6 +410,30 @@ def calibrate(recordings_and_runs, desc, forms=FORMS, blends=None) -> Calibratio
     sources = sorted({c.rec.path for c in cases})
     return CalibrationResult(motion, friction, constants, residuals, costs, float(2.0 * res.cost),
                              int(res.fun.size), sources, fitted, cases, list(x[prob.n_const:]))
+
+
+def _share_note(prob, x) -> str:
+    """What the recording says of a torque share whose Jacobian column vanishes (sigma inf): the
+    least share that fits as well as the written one (bisection on the cost), when a smaller one
+    fits worse (a main axis would lead a recorded run too slowly); every larger one fits alike."""
+
+    def cost(k):
+        y = x.copy()
+        y[0] = k
+        with np.errstate(all="ignore"):
+            return float(np.sum(prob.residuals(y) ** 2))
+
+    base, floor = cost(x[0]), 0.05
+    same = base * (1 + 1e-4) + 1e-9
+    if cost(floor) <= same:
+        return ("not seen: no recorded run is limited by A1-A3 at any share (the value is where the "
+                "search stopped)")
+    lo, hi = floor, float(x[0])
+    for _ in range(12):  # 0.95 / 2^12: below 0.001
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if cost(mid) > same else (lo, mid)
+    return (f"at least {hi:.3f}: below it a main axis leads a recorded run too slowly; every larger "
+            "share fits alike (no recorded run is limited by A1-A3), the value is where the search stopped")
 
 
 def run_misfit(par, case, shift) -> tuple[float, float]:

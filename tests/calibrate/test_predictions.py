@@ -171,3 +171,24 @@ def test_what_the_wrist_led_misses_come_from(robot, quick_overlay):
         power = (robot.torques(s.q, s.qd, s.qdd) * np.radians(s.qd)).sum(axis=1)
         on_path = float(np.maximum(power, 0.0).sum() * s.energy_dt_s)
         assert s.energies["dc-bus"] == pytest.approx(on_path, rel=0.01), pair
+
+
+def test_the_main_axes_share_is_reported_as_the_one_sided_bound_it_is(robot, quick_overlay, tmp_path):
+    """No recorded run is limited by A1-A3, but HOME->START nearly is: the recording bounds the share
+    from below only (sigma inf), and says so with the bound. The bound matters: a share 10 % above
+    the written one fits the recording alike, yet forecasts an arm-led program off by more than the
+    done-when's tolerance on the robot (docs/calibration.md)."""
+    import re
+
+    overlay, doc = quick_overlay
+    share = next(c for c in doc["constants"] if c["name"] == "acc_torque_share")
+    assert share["sigma"] is None or share["sigma"] == float("inf")  # JSON has no inf
+    bound = float(re.match(r"at least (\d\.\d+):", share["note"]).group(1))
+    assert 0.45 < bound < share["value"]
+    text = overlay.read_text(encoding="utf-8")
+    higher = tmp_path / "higher.toml"
+    higher.write_text(re.sub(r"^acc_torque_share = .*$", f"acc_torque_share = {1.1 * share['value']:.4f}",
+                             text, flags=re.M), encoding="utf-8")
+    program = [p for p in via_programs() if p[:2] == ("START", "HOME")]
+    (_, dt, allowed, _), = errors(robot, higher, program)
+    assert abs(dt) > allowed
