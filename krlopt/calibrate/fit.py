@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.optimize import least_squares, lsq_linear
+from threadpoolctl import threadpool_limits
 
 from ..motion.controller import BLENDS, ControllerMotion, motion_parameters
 from .recording import ARRIVE_DEG, DEPART_DEG, Recorded, Window, find_windows
@@ -43,6 +44,8 @@ CAP_AXES = (3, 4, 5)
 # moves (a moving average of T and jerk ramps of T shape a profile alike), so it is kept
 FIT_JERK = False
 FULL_NFEV, SHORT_NFEV = 60, 12  # evaluations: the first and the best structure / the others
+# a superposed blend is fitted and written with the physical rule that the controller never
+# commands an axis beyond its speed limit (the next motion starts later where the sum would)
 
 
 @dataclass
@@ -173,7 +176,8 @@ class _Problem:
         half = x[at["blend_not_before"]] if self.fit_blend else self.base.blend_not_before
         return dataclasses.replace(self.base, acc_torque_share=float(k), acceleration_cap_deg_s2=caps,
                                    setpoint_filter_s=float(filt), jerk_deg_s3=self.jerk0 * js,
-                                   blend_not_before=float(half), setpoint_filter=self.form, blend=self.blend)
+                                   blend_not_before=float(half), setpoint_filter=self.form, blend=self.blend,
+                                   blend_within_speed_limits=True)
 
     def simulate(self, par, case):
         return ControllerMotion(par).run(case.dyn, case.start, list(case.run.segments), tool=case.run.tool,
@@ -326,13 +330,17 @@ def fit_friction(cases, desc):
 def calibrate(recordings_and_runs, desc, forms=FORMS, blends=None) -> CalibrationResult:
     """Fit the controller model and the friction of ``desc`` to ``[(Recorded, runs), ...]``."""
     cases = cases_of(recordings_and_runs, desc)
-    prob, res, costs = fit_motion(cases, desc, forms, blends)
-    x, sigma = res.x, _uncertainty(res)
+    # one BLAS thread (as the pipeline's workers): the trust region's SVD of the tall Jacobian is
+    # faster so on a shared machine, and its sums do not depend on the thread count
+    with threadpool_limits(limits=1, user_api="blas"):
+        prob, res, costs = fit_motion(cases, desc, forms, blends)
+        x, sigma = res.x, _uncertainty(res)
     par = prob.params(x)
     constants = [Constant("setpoint_filter", 0.0, None, "", f"form: {par.setpoint_filter}"),
                  Constant("blend", 0.0, None, "", f"structure: {par.blend}" if prob.fit_blend
                           else f"{par.blend} (kept: no blended run recorded)")]
-    constants.append(Constant("acc_torque_share", float(x[0]), float(sigma[0]), ""))
+    constants.append(Constant("acc_torque_share", float(x[0]), float(sigma[0]), "",
+                              _share_note(prob, x) if not np.isfinite(sigma[0]) else ""))
     # caps: per axis; where the data cannot see one (it never limits the path), the value written
     # is the least it must be: the largest acceleration that axis used in the fit
     used = np.zeros(6)
@@ -377,7 +385,8 @@ def calibrate(recordings_and_runs, desc, forms=FORMS, blends=None) -> Calibratio
               "setpoint_filter": par.setpoint_filter,
               "setpoint_filter_s": round(float(par.setpoint_filter_s), 5),
               "jerk_deg_s3": [round(float(v), 1) for v in par.jerk_deg_s3],
-              "blend": par.blend, "blend_not_before": round(float(par.blend_not_before), 4)}
+              "blend": par.blend, "blend_not_before": round(float(par.blend_not_before), 4),
+              "blend_within_speed_limits": True}
     friction = None
     fr = fit_friction(cases, desc)
     if fr is not None:
@@ -401,6 +410,30 @@ def calibrate(recordings_and_runs, desc, forms=FORMS, blends=None) -> Calibratio
     sources = sorted({c.rec.path for c in cases})
     return CalibrationResult(motion, friction, constants, residuals, costs, float(2.0 * res.cost),
                              int(res.fun.size), sources, fitted, cases, list(x[prob.n_const:]))
+
+
+def _share_note(prob, x) -> str:
+    """What the recording says of a torque share whose Jacobian column vanishes (sigma inf): the
+    least share that fits as well as the written one (bisection on the cost), when a smaller one
+    fits worse (a main axis would lead a recorded run too slowly); every larger one fits alike."""
+
+    def cost(k):
+        y = x.copy()
+        y[0] = k
+        with np.errstate(all="ignore"):
+            return float(np.sum(prob.residuals(y) ** 2))
+
+    base, floor = cost(x[0]), 0.05
+    same = base * (1 + 1e-4) + 1e-9
+    if cost(floor) <= same:
+        return ("not seen: no recorded run is limited by A1-A3 at any share (the value is where the "
+                "search stopped)")
+    lo, hi = floor, float(x[0])
+    for _ in range(12):  # 0.95 / 2^12: below 0.001
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if cost(mid) > same else (lo, mid)
+    return (f"at least {hi:.3f}: below it a main axis leads a recorded run too slowly; every larger "
+            "share fits alike (no recorded run is limited by A1-A3), the value is where the search stopped")
 
 
 def run_misfit(par, case, shift) -> tuple[float, float]:
