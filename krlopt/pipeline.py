@@ -318,6 +318,8 @@ def _fill_ranges(record: MoveResult, variants) -> None:
     saved = [v["energy_initial_j"] - v["energy_optimized_j"] for v in variants]
     record.saving_range_j = [round(min(saved), 3), round(max(saved), 3)]
     record.variants = [v["name"] for v in variants]
+    record.variant_results = [{k: (round(x, 4) if isinstance(x, float) else x) for k, x in v.items()}
+                              for v in variants]
     record.time_change_s = round(max(max(change), record.time_change_s or 0.0), 4)
 
 

@@ -61,6 +61,9 @@ class MoveResult:
     energy_optimized_range_j: list[float] | None = None
     saving_range_j: list[float] | None = None  # [worst, best] saving [J] over the variants (fleet sums)
     variants: list[str] | None = None
+    # per variant: name, energy_initial_j, energy_optimized_j, duration_before_s, duration_after_s
+    # (the JSON and the review page; the CSV keeps the ranges)
+    variant_results: list[dict] | None = None
 
     def to_dict(self) -> dict:
         return asdict(self)
