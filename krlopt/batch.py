@@ -81,12 +81,14 @@ def collect_inputs(paths: list[Path], warnings: list[str]) -> list[InputFile]:
 
 
 def program_jobs(files: list[InputFile], roots: list[Path], config: Path | None,
-                 hints_path=None) -> list[ProgramJob]:
+                 hints_path=None, hints=None) -> list[ProgramJob]:
     """One job per program with a .src or .sub (a .dat alone holds data only and is copied);
-    ``hints_path``: the project file (default: each root's krlopt.toml)."""
+    ``hints_path``: the project file (default: each root's krlopt.toml), or ``hints`` its facts
+    already read (:class:`~krlopt.krl.hints.Hints`)."""
     rel = {f.path: f.rel for f in files}
     programs = {id(f.program): f.program for f in files if f.program is not None}
-    hints = load_hints(hints_path) if hints_path else None
+    if hints is None:
+        hints = load_hints(hints_path) if hints_path else None
     trees = trees_by_src(roots, config, hints=hints)  # one index per input root: points, routines, facts
     workspaces = _workspaces_by_root(files, programs.values())
     jobs = []

@@ -35,6 +35,7 @@ from .jointspace import (
 )
 from .krl.config import load_config
 from .krl.flow import analyse_program
+from .krl.hints import move_option
 from .krl.parse import parse_program
 from .motion.duration import estimate_duration
 from .motion.models import effective_motion, has_motion_data, motion_model
@@ -77,6 +78,8 @@ class Settings:
     slack_s: float = 0.0  # seconds more a move may take (--slack; ;@krlopt slack= overrides)
     cell: str | None = None  # cell.toml with obstacles and clearance
     hints: str | None = None  # --hints: the project file (default: krlopt.toml at each input root)
+    given: frozenset = frozenset()  # move options the user gave on the command line ("slack", ...):
+    # those win over the project file's [[defaults]]
     soft_limit_margin_deg: float = 0.0  # kept inside a backup's $SOFTN_END/$SOFTP_END [deg]
 
 
@@ -165,7 +168,11 @@ def _optimise_resolved(program, motion, settings: Settings, record: MoveResult, 
         duration = estimate_duration(desc, start.axes, end.axes, vel_percent=vel,
                                      acc_percent=acc_percent(program, motion))
     record.duration_s = round(duration, 6)
-    max_dev = float(flag_opts.get("max_deviation", settings.max_deviation_mm or 0)) or None
+    max_dev, max_dev_from = _move_option(program, motion, "max_deviation", settings.max_deviation_mm,
+                                         settings)
+    max_dev = float(max_dev or 0) or None
+    if max_dev_from:
+        record.notes.append(f"max_deviation {max_dev:g} mm ({max_dev_from})")
     with warnings.catch_warnings():  # said in the record instead, for every move it concerns
         warnings.simplefilter("ignore", DefaultLoadWarning)
         dyn = build_dynamics(desc, inertia=settings.inertia, payload=ctx_end.load,
@@ -203,7 +210,10 @@ def _optimise_resolved(program, motion, settings: Settings, record: MoveResult, 
         if why:
             record.status, record.reason = "skipped", why
             return None
-    slack = float(flag_opts.get("slack", settings.slack_s))
+    slack, slack_from = _move_option(program, motion, "slack", settings.slack_s, settings)
+    slack = float(slack)
+    if slack_from:
+        record.notes.append(f"slack {slack:g} s ({slack_from})")
     # a lower VEL/ACC of the via needs a PDAT of its own: only inline forms get one
     slow_via = slack > 0 and motion.inline_form is not None and motion.kind == "PTP" and existing is None
     result = optimize_move(dyn, model, start.axes, end.axes, spec, step=settings.step_s,
@@ -269,6 +279,13 @@ def _optimise_resolved(program, motion, settings: Settings, record: MoveResult, 
         record.notes.append(f"via PDAT VEL {written.vel_percent or spec.vel_percent:g} %, "
                             f"ACC {written.acc_percent or spec.acc_percent:g} % (slack {slack:g} s)")
     return via, written.vel_percent, written.acc_percent
+
+
+def _move_option(program, motion, key: str, given, settings: Settings):
+    """(value, "krlopt.toml:LINE" or None) of a move option: flag, [[move]], command line, [[defaults]]."""
+    tree = getattr(program, "tree", None)
+    hints = tree.flow.hints if tree is not None else None
+    return move_option(motion, key, hints, given, key in settings.given)
 
 
 def _record_existing_via(program, via_motion, desc, dyn, start, end, model, spec, tool, settings,

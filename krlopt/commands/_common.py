@@ -134,6 +134,16 @@ def motion_options(func):
     return func
 
 
+def given_on_command_line(**options) -> frozenset:
+    """The move options (``slack="slack_s"``: option name = parameter) the user gave on the
+    command line or in the environment: those win over a project file's [[defaults]]."""
+    from click.core import ParameterSource
+
+    ctx = click.get_current_context()
+    return frozenset(name for name, param in options.items()
+                     if ctx.get_parameter_source(param) not in (None, ParameterSource.DEFAULT))
+
+
 def implied_motion(name: str | None, model: str, duration) -> str:
     """The motion model of a command: explicit, or implied (--model thesis2023 and --duration:
     the polynomial; else the controller's)."""

@@ -67,6 +67,9 @@ from ._common import CommandError, axes_from_option, finite, format_option, impl
               metavar="DIR", help="With --program: the backup (input folder) the program belongs to, as "
               "given to optimize [default: the folder that holds the backup's KRC/ or R1/ folder if the "
               "program lies below one, else the program's own folder].")
+@click.option("--hints", "hints_path", type=click.Path(exists=True, dir_okay=False), default=None,
+              help="With --program: the project file with facts the code cannot show, as given to "
+                   "optimize [default: krlopt.toml at --root].")
 @click.option("--robot", default=None, metavar="NAME|FILE",
               help="Built-in robot name or a robot description .toml [default: kr210-r2700-2].")
 @click.option("--model", type=click.Choice(["rigid", "thesis2023"]), default="rigid", show_default=True,
@@ -83,7 +86,7 @@ from ._common import CommandError, axes_from_option, finite, format_option, impl
                    "fixed-duration polynomial, is implied by --model thesis2023 and --duration].")
 def command(log, fmt, plot, threshold_w, release_w, min_duration, merge_gap, cutoff_hz, order, torque_tag,
             angle_tag, strict, override_pct, compare, via, duration, pose_tolerance, move_number,
-            program_path, program_line, program_root, robot, model, no_compensation, no_friction,
+            program_path, program_line, program_root, hints_path, robot, model, no_compensation, no_friction,
             energy_model, motion_name) -> None:
     """Energy of the moves recorded on the robot, per energy model.
 
@@ -107,6 +110,8 @@ def command(log, fmt, plot, threshold_w, release_w, min_duration, merge_gap, cut
         raise click.UsageError("--program and --line go together")
     if program_root is not None and program_path is None:
         raise click.UsageError("--root needs --program FILE --line N")
+    if hints_path is not None and program_path is None:
+        raise click.UsageError("--hints needs --program FILE --line N")
     if program_path is not None and (compare is not None or via is not None):
         raise click.UsageError("give either --compare START END or --program FILE --line N")
     if (duration is not None or move_number is not None or via is not None) and compare is None \
@@ -121,7 +126,7 @@ def command(log, fmt, plot, threshold_w, release_w, min_duration, merge_gap, cut
     try:
         if program_path is not None:
             root = _program_root(program_path, program_root)
-            written = program_move(program_path, program_line, robot, root)
+            written = program_move(program_path, program_line, robot, root, hints_path)
             start, end, via_deg, payload = written.start, written.end, written.via, written.context.load
             if motion_name == "polynomial" and duration is None:
                 duration = written.duration_s  # the flag's duration=, if any

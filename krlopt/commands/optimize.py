@@ -10,7 +10,7 @@ from ..batch import run_batch
 from ..pipeline import Settings
 from ..report.moves import batch_document, moves_table
 from ..robot.description import load_robot
-from ._common import dynamics_options, finite, json_dumps, motion_options
+from ._common import dynamics_options, finite, given_on_command_line, json_dumps, motion_options
 
 
 @click.command("optimize")
@@ -77,7 +77,8 @@ def command(paths, outdir, all_ptp, robot, inertia, model, energy_model, motion,
                         max_deviation_mm=max_deviation,
                         adjust=adjust, cell=None if cell_path is None else str(cell_path),
                         soft_limit_margin_deg=soft_limit_margin, motion=motion,
-                        time_tolerance=time_tolerance, slack_s=slack_s, hints=hints_path)
+                        time_tolerance=time_tolerance, slack_s=slack_s, hints=hints_path,
+                        given=given_on_command_line(slack="slack_s", max_deviation="max_deviation"))
     batch = run_batch(list(paths), outdir, settings, config=config_path, n_jobs=n_jobs,
                       scheduler=scheduler, report_path=report_path, progress=progress)
     if fmt == "json":

@@ -8,7 +8,7 @@ import click
 
 from ..errors import where
 from ..pipeline import Settings
-from ._common import dynamics_options, motion_options
+from ._common import dynamics_options, given_on_command_line, motion_options
 
 
 @click.command("review")
@@ -23,8 +23,11 @@ from ._common import dynamics_options, motion_options
 @click.option("--cell", "cell_path", type=click.Path(path_type=Path, dir_okay=False), default=None,
               metavar="CELL.toml",
               help="The robot cell: obstacles, workspaces, clearance_mm (docs/cell.md).")
+@click.option("--hints", "hints_path", type=click.Path(exists=True, dir_okay=False), default=None,
+              help="Project file with facts the code cannot show, as given to optimize [default: "
+                   "krlopt.toml of ORIGDIR, else of OUTDIR].")
 def command(orig: Path, out: Path, page: Path, robot, inertia, model, energy_model, motion, time_tolerance,
-            slack_s, no_compensation, no_friction, tradeoff_text, cell_path) -> None:
+            slack_s, no_compensation, no_friction, tradeoff_text, cell_path, hints_path) -> None:
     """Write a review page of the via points krlopt put into OUT (compared with ORIG).
 
     Per move: the numbers (energy before/after, saving, speed margins, peak torques, TCP
@@ -53,7 +56,8 @@ def command(orig: Path, out: Path, page: Path, robot, inertia, model, energy_mod
     settings = Settings(robot=robot, inertia=inertia, model=model, energy_model=energy_model,
                         compensation=not no_compensation, friction=not no_friction,
                         cell=None if cell_path is None else str(cell_path), motion=motion,
-                        time_tolerance=time_tolerance, slack_s=slack_s)
+                        time_tolerance=time_tolerance, slack_s=slack_s, hints=hints_path,
+                        given=given_on_command_line(slack="slack_s"))
     data = collect_review(orig, out, settings, tradeoff=slacks)
     if not data.moves and not data.diffs and not data.failed:
         raise click.UsageError(f"nothing to review: {out} has no changes against {orig}")

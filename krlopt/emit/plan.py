@@ -507,7 +507,8 @@ def verify(program: Program, edit: ProgramEdit, reparse: Reparse | None = None) 
         raise EmitError(f"the edited program does not parse: {exc}", **_where(program)) from exc
 
     def key(m: Motion) -> tuple:
-        return (m.routine.upper(), m.kind, (m.target or "").upper(), m.flag is not None)
+        # a move a [[move]] entry of krlopt.toml selects has no ;@krlopt line the re-parse could see
+        return (m.routine.upper(), m.kind, (m.target or "").upper(), m.flag is not None and m.flag.written)
 
     inserted = [v for v in edit.vias if v.style != "update"]
     names_in = {"X" + v.name.upper() for v in inserted}

@@ -110,7 +110,7 @@ class Hints:
     interrupts: tuple = ()
     speeds: tuple = ()
     moves: tuple = ()
-    defaults: tuple = ()  # ((key, value), ...)
+    defaults: tuple = ()  # ((key, value, line), ...)
     all: tuple = field(default=(), compare=False)  # every fact's Cause, in file order
 
     def __bool__(self) -> bool:
@@ -126,6 +126,11 @@ class Hints:
     def interrupt(self, number: int, handler: str) -> InterruptFact | None:
         return next((i for i in self.interrupts if i.number == number
                      and (i.routine is None or i.routine == handler.upper())), None)
+
+    def default(self, key: str) -> tuple[str, str] | None:
+        """(value, "krlopt.toml:LINE") of a [[defaults]] key, or None."""
+        hit = next((d for d in self.defaults if d[0] == key), None)
+        return None if hit is None else (hit[1], f"{Path(self.path or FILE_NAME).name}:{hit[2]}")
 
     def start(self, routine: str, module_id: str) -> StartFact | None:
         hits = [s for s in self.starts if s.routine == routine.upper()
@@ -143,6 +148,16 @@ def find_hints(root) -> Path | None:
     """The krlopt.toml at an input root (a folder; a file's own folder is not searched)."""
     path = Path(root) / FILE_NAME
     return path if Path(root).is_dir() and path.is_file() else None
+
+
+def hints_of_written_tree(given=None, *roots) -> Hints:
+    """The facts for a tree krlopt wrote (review, measure): the file ``given`` (--hints), else
+    the krlopt.toml of the first of ``roots`` that has one; without its [[move]] entries, whose
+    lines name the original programs (the via points shift them). Empty when there is none."""
+    from dataclasses import replace
+
+    path = given or next((p for p in map(find_hints, roots) if p is not None), None)
+    return replace(load_hints(path), moves=()) if path else Hints()
 
 
 def _lines(text: str) -> dict[str, list[tuple[int, dict[str, int]]]]:
@@ -194,14 +209,17 @@ def parse_hints(text: str, name: str) -> Hints:
         for i, entry in enumerate(entries):
             header, keys = where.get(kind, [])[i] if i < len(where.get(kind, [])) else (None, {})
             fact = _entry(kind, entry, name, header, keys, problems)
+            if fact is not None and kind == "defaults":
+                fact = tuple((k, v, keys.get(k, header)) for k, v in fact)
             if fact is not None:
                 facts[kind].append(fact)
                 if kind != "defaults":
                     causes.append(fact.cause)
     _contradictions(facts, name, problems)
+    _repeated_defaults(facts["defaults"], name, problems)
     if problems:
         raise HintsError(problems)
-    defaults = tuple(sorted(kv for d in facts["defaults"] for kv in d))
+    defaults = tuple(sorted((kv for d in facts["defaults"] for kv in d), key=lambda d: d[2] or 0))
     return Hints(name, tuple(facts["call"]), tuple(facts["start"]), tuple(facts["interrupt"]),
                  tuple(facts["speed"]), tuple(facts["move"]), defaults, tuple(causes))
 
@@ -361,21 +379,51 @@ def _contradictions(facts: dict, path: str, problems: list) -> None:
                 seen[key] = fact
 
 
+def _repeated_defaults(defaults: list, path: str, problems: list) -> None:
+    seen: dict = {}
+    for key, value, line in (kv for d in defaults for kv in d):
+        if key in seen:
+            first_value, first_line = seen[key]
+            problems.append((path, line, f"[[defaults]] {key} = {value} " + (
+                f"contradicts {key} = {first_value} at line {first_line}" if value != first_value
+                else f"repeats the entry at line {first_line}")))
+        else:
+            seen[key] = (value, line)
+
+
 def _differ(a, b) -> bool:
     fields = [f for f in a.__dataclass_fields__ if f != "cause"]
     return any(getattr(a, f) != getattr(b, f) for f in fields)
 
 
 def apply_move_facts(program: Program, hints: Hints | None) -> None:
-    """The project file's [[move]] entries of ``program`` as flags (selected, with their options
-    over a flag's own)."""
+    """The project file's [[move]] entries of ``program`` as flags: the move is selected, with
+    the entry's options where the ``;@krlopt`` flag in the program has none of its own (the
+    program's flag wins; ``Flag.sources`` names the file line of each option taken)."""
     if not hints or program.src is None:
         return
     for fact in hints.moves:
         if not _path_ends_with(str(Path(program.src.path).resolve()), fact.file):
             continue
+        where = f"{fact.cause.file}:{fact.cause.line}"
         for motion in program.motions:
             if motion.line == fact.line:
-                options = dict(motion.flag.options) if motion.flag is not None else {}
-                options.update(dict(fact.options))
-                motion.flag = Flag(options, motion.flag.span if motion.flag is not None else motion.statement)
+                flag = motion.flag
+                own = {k: v for k, v in flag.options.items() if k not in flag.sources} if flag else {}
+                options = {**dict(fact.options), **own}
+                sources = {k: where for k in dict(fact.options) if k not in own}
+                motion.flag = Flag(options, flag.span if flag is not None else motion.statement, sources,
+                                   written=flag is not None and flag.written)
+
+
+def move_option(motion, key: str, hints: Hints | None, given, given_on_command_line: bool):
+    """(value, source) of a move option (``slack``, ``max_deviation``). Precedence: the move's
+    ``;@krlopt`` flag, its [[move]] entry, the command line (``given``, when the user gave it),
+    the project file's [[defaults]], the command's default (``given`` again). ``source`` is
+    "krlopt.toml:LINE" when the value came from the project file, else None."""
+    flag = motion.flag
+    if flag is not None and key in flag.options:
+        return flag.options[key], flag.sources.get(key)
+    if not given_on_command_line and hints and (default := hints.default(key)) is not None:
+        return default
+    return given, None

@@ -95,6 +95,8 @@ class Flag:
 
     options: dict[str, str]
     span: Span
+    sources: dict[str, str] = field(default_factory=dict)  # option -> "krlopt.toml:7" ([[move]] entries)
+    written: bool = True  # a ;@krlopt line in the program (False: only a [[move]] entry selects it)
 
 
 @dataclass

@@ -10,12 +10,14 @@ from __future__ import annotations
 from pathlib import Path
 
 
-def program_move(path, line: int, robot, root):
+def program_move(path, line: int, robot, root, hints=None):
     """The move at ``line`` of ``path`` as written (:class:`~krlopt.jointspace.WrittenMove`), its
-    start analysed with the tree of the backup ``root`` as optimize does."""
+    start analysed with the tree of the backup ``root`` as optimize does; ``hints``: the
+    project file (--hints) [default: krlopt.toml of ``root``]."""
     from ..jointspace import move_at_line
     from ..krl.config import load_config
     from ..krl.discover import find_config
+    from ..krl.hints import hints_of_written_tree
     from ..krl.parse import parse_program
     from ..krl.tree import trees_by_src
     from ..robot.description import load_robot
@@ -24,7 +26,8 @@ def program_move(path, line: int, robot, root):
     program = parse_program(src)
     # the tree analyses the program it is given with the whole backup (calls into other files,
     # GLOBAL points, $config.dat) as optimize sees it, and sets program.tree
-    tree = trees_by_src([root], programs=[program]).get(src.resolve())
+    facts = hints_of_written_tree(hints, root)
+    tree = trees_by_src([root], programs=[program], hints=facts).get(src.resolve())
     config_path = find_config(src, [root]) or (tree.config_for(src) if tree is not None else None)
     config = load_config(config_path) if config_path is not None else None
     return move_at_line(load_robot(robot), program, line, config)

@@ -431,6 +431,7 @@ def collect_review(orig: Path | str, out: Path | str, settings, tradeoff=DEFAULT
     """
     from ..batch import collect_inputs, program_jobs
     from ..cell import run_cell
+    from ..krl.hints import hints_of_written_tree  # the optimised input's facts, --hints first
     from ..motion.models import effective_motion
     from ..pipeline import process_program
     from ..robot.description import load_robot
@@ -444,7 +445,8 @@ def collect_review(orig: Path | str, out: Path | str, settings, tradeoff=DEFAULT
     diffs = tree_diff(orig, out)
     changed = {d.path for d in diffs if d.status != "removed"}
     warnings: list[str] = []
-    jobs = [j for j in program_jobs(collect_inputs([out], warnings), [out], None)
+    jobs = [j for j in program_jobs(collect_inputs([out], warnings), [out], None,
+                                    hints=hints_of_written_tree(settings.hints, orig, out))
             if {j.src_rel, j.dat_rel} & changed]
     dry = replace(settings, dry_run=True, update=False, written_only=True)
     data = ReviewData(moves=[], diffs=diffs, meta={"original": str(orig), "output": str(out),

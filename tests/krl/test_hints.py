@@ -148,3 +148,114 @@ def test_optimize_takes_the_facts_from_hints_and_from_the_root(tmp_path):
     assert not first("--hints", str(tmp_path / "facts.toml"))["reason"].startswith("start not known")
     (root / "krlopt.toml").write_text('[[start]]\nroutine = "prog"\npoint = "XP3"\n')
     assert not first()["reason"].startswith("start not known")
+
+
+def _prog_backup(root, hints: str | None = None, flag: str = ""):
+    root.mkdir(parents=True, exist_ok=True)
+    (root / "prog.src").write_text(f"DEF prog( )\nPTP XP1\n{flag}PTP XP2\nEND\n")
+    (root / "prog.dat").write_text(DAT.replace("DEFDAT MAIN", "DEFDAT PROG"))
+    if hints is not None:
+        (root / "krlopt.toml").write_text(hints)
+    return root
+
+
+def test_move_options_precedence_flag_then_move_entry_then_command_line_then_defaults(tmp_path):
+    from krlopt.krl.hints import move_option
+
+    facts = ('[[defaults]]\nslack = 0.1\nmax_deviation = 40\n\n'
+             '[[move]]\nfile = "prog.src"\nline = {line}\nslack = 0.3\n')
+    root = _prog_backup(tmp_path / "a", facts.format(line=4), ";@krlopt slack=0.5\n")
+    tree = build_tree([root])
+    program = parse_program(root / "prog.src")
+    analyse_program(program, tree)
+    m = {x.line: x for x in program.motions}
+    hints = tree.flow.hints
+    assert move_option(m[4], "slack", hints, 0.2, True) == ("0.5", None)  # the program's flag wins
+    assert move_option(m[4], "max_deviation", hints, None, False) == ("40", "krlopt.toml:3")
+    assert move_option(m[2], "slack", hints, 0.0, False) == ("0.1", "krlopt.toml:2")  # [[defaults]]
+    assert move_option(m[2], "slack", hints, 0.2, True) == (0.2, None)  # --slack given beats [[defaults]]
+    assert move_option(m[2], "slack", None, 0.0, False) == (0.0, None)  # no project file
+    root = _prog_backup(tmp_path / "b", facts.format(line=3))
+    tree = build_tree([root])
+    program = parse_program(root / "prog.src")
+    analyse_program(program, tree)
+    m = {x.line: x for x in program.motions}
+    # no flag: the [[move]] entry (its header at line 5) beats --slack and [[defaults]]
+    assert move_option(m[3], "slack", tree.flow.hints, 0.2, True) == ("0.3", "krlopt.toml:5")
+
+
+def test_defaults_repeated_with_another_value_are_an_error(tmp_path):
+    root = _prog_backup(tmp_path / "a", "[[defaults]]\nslack = 0.1\n\n[[defaults]]\nslack = 0.2\n")
+    with pytest.raises(HintsError) as err:
+        build_tree([root])
+    assert str(err.value).startswith(f"{root / 'krlopt.toml'}:5:")
+    assert "contradicts slack = 0.1" in str(err.value)
+
+
+def test_optimize_applies_the_defaults_and_names_them_in_the_notes(tmp_path):
+    facts = '[[start]]\nroutine = "prog"\npoint = "XP3"\n\n[[defaults]]\nslack = 0.1\n'
+    root = _prog_backup(tmp_path / "b", facts)
+
+    def move(*extra):
+        out = CliRunner().invoke(cli, ["optimize", str(root), "--all-ptp", "--dry-run", "--format", "json",
+                                       "--no-progress", "--jobs", "1", *extra])
+        return next(m for m in json.loads(out.output)["moves"] if m["line"] == 2)
+
+    assert "slack 0.1 s (krlopt.toml:6)" in move()["notes"]
+    assert not any(n.startswith("slack") for n in move("--slack", "0")["notes"])  # the command line wins
+
+
+def test_measure_takes_the_facts_from_hints_and_from_the_root(tmp_path):
+    from tests.measure import synthetic
+
+    def axis(a):
+        return "{" + ",".join(f"A{i} {v}" for i, v in enumerate(a, start=1)) + "}"
+
+    xp2, xhome = tuple(synthetic.PLAN[0][0]), tuple(synthetic.PLAN[1][0])  # the recording's move 2
+    root = tmp_path / "b"
+    root.mkdir()
+    (root / "main.src").write_text("DEF main( )\n  PTP XP1\n  Sub( )\n  PTP XHOME\nEND\n")
+    (root / "main.dat").write_text(f"DEFDAT MAIN\nDECL E6AXIS XP1={axis((0, -90, 90, 0, 0, 0))}\n"
+                                   f"DECL E6AXIS XP2={axis(xp2)}\nENDDAT\n")
+    (root / "$config.dat").write_text(f"DEFDAT $CONFIG\nDECL E6AXIS XHOME={axis(xhome)}\nENDDAT\n")
+    log = tmp_path / "trace.csv"
+    synthetic.write_csv(log, *synthetic.recording())
+    facts = tmp_path / "facts.toml"
+    facts.write_text('[[call]]\nname = "Sub"\nmoves = true\nends = "XP2"\n')
+
+    def measure(*extra):
+        return CliRunner().invoke(cli, ["measure", str(log), "--program", str(root / "main.src"),
+                                        "--line", "4", "--format", "json", *extra])
+
+    without = measure()
+    assert without.exit_code != 0 and "start not known" in without.output and "Sub()" in without.output
+    for result in (measure("--hints", str(facts)),
+                   (root.joinpath("krlopt.toml").write_text(facts.read_text()
+                                                            + '\n[[move]]\nfile = "main.src"\nline = 3\n'),
+                    measure())[1]):  # the root's file; its [[move]] lines are not measure's business
+        assert result.exit_code == 0, result.output
+        assert json.loads(result.stdout)["compare"]["start_deg"] == pytest.approx(xp2)
+
+
+def test_review_takes_the_facts_of_the_optimised_input(tmp_path):
+    facts = '[[start]]\nroutine = "prog"\npoint = "XP3"\n'
+    root = _prog_backup(tmp_path / "b", facts + '\n[[move]]\nfile = "prog.src"\nline = 2\n')
+    out = tmp_path / "out"
+    done = CliRunner().invoke(cli, ["optimize", str(root), "-o", str(out), "--no-progress", "--jobs", "1",
+                                    "--format", "json"])
+    assert done.exit_code == 0, done.output
+    assert [m["status"] for m in json.loads(done.output)["moves"] if m["line"] == 2] == ["optimized"]
+    page = tmp_path / "review.html"
+    # OUT holds the copied krlopt.toml whose [[move]] line 2 is now the via: the review takes ORIG's
+    # file without its [[move]] entries
+    result = CliRunner().invoke(cli, ["review", str(root), str(out), "-o", str(page), "--tradeoff", ""])
+    assert result.exit_code == 0, result.output
+    assert "1 via point(s)" in result.output
+    (root / "krlopt.toml").unlink()
+    (out / "krlopt.toml").unlink()
+    (tmp_path / "facts.toml").write_text(facts)
+    result = CliRunner().invoke(cli, ["review", str(root), str(out), "-o", str(page), "--tradeoff", ""])
+    assert "0 via point(s)" in result.output  # without the facts the via's start is not known
+    result = CliRunner().invoke(cli, ["review", str(root), str(out), "-o", str(page), "--tradeoff", "",
+                                      "--hints", str(tmp_path / "facts.toml")])
+    assert result.exit_code == 0 and "1 via point(s)" in result.output, result.output
