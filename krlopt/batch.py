@@ -38,6 +38,7 @@ class Batch:
     warnings: list[str] = field(default_factory=list)
     summary: dict = field(default_factory=dict)
     exit_code: int = 0
+    potential: list = field(default_factory=list)  # report.potential.RootPotential per input root (--report)
 
 
 def _inside(child: Path, parent: Path) -> bool:
@@ -216,7 +217,19 @@ def run_batch(paths, outdir, settings: Settings, config=None, n_jobs=None, sched
 
         rows = (ranked(batch.moves) if settings.all_ptp else batch.moves) + failed_file_rows(batch.files)
         write_atomic(Path(report_path), report_csv(rows))
+        _write_summary(report_path, paths, batch)
     return batch
+
+
+def _write_summary(report_path, paths, batch: Batch) -> None:
+    """The per-backup summary beside the report (``<stem>.summary.csv``), each root named as given."""
+    from .emit.write import write_atomic
+    from .report.potential import summary_csv, summary_path
+
+    if len(batch.potential) == len(paths):  # the staged roots of archives, named as the user gave them
+        for potential, given in zip(batch.potential, paths, strict=True):
+            potential.root = str(given)
+    write_atomic(summary_path(report_path), summary_csv(batch.potential))
 
 
 def _run_batch(paths, outdir, settings: Settings, config=None, n_jobs=None, scheduler=None,
@@ -258,6 +271,10 @@ def _run_batch(paths, outdir, settings: Settings, config=None, n_jobs=None, sche
         _write_outputs(out, files, jobs, outputs, batch, copy_file_atomic, write_atomic)
         end_output(out)
     batch.summary = summary_of(batch.moves, batch.files)  # the report is written by run_batch
+    if report_path is not None:
+        from .report.potential import batch_potential
+
+        batch.potential = batch_potential(paths, jobs, batch.moves, settings, config)
     failed = batch.summary["failed"] + batch.summary["files_failed"]
     done = len(batch.files) - batch.summary["files_failed"]
     batch.exit_code = 0 if not failed else (1 if done > 0 or batch.summary["optimized"] else 2)
