@@ -39,7 +39,7 @@ def command(orig: Path, out: Path, page: Path, robot, inertia, model, energy_mod
     """
     from .. import __version__
     from ..emit.write import write_atomic
-    from ..report.review import collect_review, render_review, totals
+    from ..report.review import collect_review, render_review, review_potential, totals
 
     for root, name in ((orig, "ORIGDIR"), (out, "OUTDIR")):
         if not root.is_dir():
@@ -62,7 +62,8 @@ def command(orig: Path, out: Path, page: Path, robot, inertia, model, energy_mod
     if not data.moves and not data.diffs and not data.failed:
         raise click.UsageError(f"nothing to review: {out} has no changes against {orig}")
     data.meta["version"] = __version__
-    html = render_review(data.moves, data.diffs, data.meta, other_moves=data.other_moves, failed=data.failed)
+    html = render_review(data.moves, data.diffs, data.meta, other_moves=data.other_moves, failed=data.failed,
+                         potential=review_potential(orig, settings, len(data.moves)))
     write_atomic(page, html.encode("utf-8"))
     t = totals(data.moves)
     click.echo(str(page))

@@ -325,11 +325,12 @@ def _axis_rows(m: ReviewMove) -> list[dict]:
 
 
 def render_review(moves: list[ReviewMove], diffs: list[FileDiff], meta: dict, *,
-                  other_moves: list[MoveResult] = (), failed: list[dict] = ()) -> str:
+                  other_moves: list[MoveResult] = (), failed: list[dict] = (), potential=()) -> str:
     """The review page as HTML text: summary, one section per move, unrecognised changes, failures.
 
     ``meta`` holds free ``label -> value`` pairs shown in the header (folders, robot, models).
-    Plots are drawn from each move's ``curves`` (none when it is None).
+    Plots are drawn from each move's ``curves`` (none when it is None). ``potential``: the
+    backup's summary (:func:`review_potential`), shown when given.
     """
     from markupsafe import Markup
 
@@ -351,7 +352,15 @@ def render_review(moves: list[ReviewMove], diffs: list[FileDiff], meta: dict, *,
     return template.render(moves=views, totals=totals(moves), meta=meta, unrecognised=unrecognised,
                            unrecognised_files=sorted({h.path for h in unclaimed} - claimed_files),
                            other_moves=list(other_moves), failed=list(failed),
-                           changed_files=len(diffs))
+                           changed_files=len(diffs), potential=list(potential))
+
+
+def review_potential(orig, settings, via_points: int) -> list:
+    """The summary of the optimised input ORIG (:mod:`krlopt.report.potential`): its PTP moves,
+    how many are resolvable, ``via_points`` optimised, and its top blockers."""
+    from .potential import root_potential
+
+    return [root_potential(orig, via_points, robot=settings.robot, hints=settings.hints)]
 
 
 # ---------------------------------------------------------------- collecting from two trees

@@ -67,3 +67,30 @@ def test_without_report_no_summary_is_written(tmp_path):
                                       "--no-progress", "--format", "json"])
     assert result.exit_code in (0, 1) and json.loads(result.output)["moves"]
     assert not list(tmp_path.glob("*.summary.csv"))
+
+
+def test_the_review_page_shows_the_summary_of_the_optimised_input(tmp_path):
+    import html
+    import re
+
+    a, c = two_backups(tmp_path)
+    for name in ("main.src", "main.dat"):  # one backup: c's two resolvable moves and a's three blocked
+        (c / name).write_bytes((a / name).read_bytes())
+    out = tmp_path / "out"
+    done = CliRunner().invoke(cli, ["optimize", str(c), "--all-ptp", "-o", str(out), "--jobs", "1",
+                                    "--no-progress", "--format", "json"])
+    optimized = sum(m["status"] == "optimized" for m in json.loads(done.output)["moves"])
+    assert optimized >= 1, done.output
+    page = tmp_path / "review.html"
+    result = CliRunner().invoke(cli, ["review", str(c), str(out), "-o", str(page), "--tradeoff", ""])
+    assert result.exit_code == 0, result.output
+    text = page.read_text(encoding="utf-8")
+    table = text[text.index('<table id="potential-summary">'):]
+    cells = re.findall(r'<td class="n">(\d+)</td>', table[:table.index("</table>")])
+    assert cells == ["5", "2", str(optimized)]  # PTP moves, resolvable, optimised
+    blockers = table[table.index('<table class="blockers">'):]
+    blockers = html.unescape(blockers[:blockers.index("</table>")])
+    rows = re.findall(r"<tr><td class=\"n\">(\d)</td><td>(.*?)</td><td class=\"n\">(\d+)</td>.*?"
+                      r"<td class=\"n\">(\d*)</td></tr>", blockers, re.S)
+    assert [(r[0], r[2], r[3]) for r in rows] == [("1", "2", "4"), ("2", "1", "5")]
+    assert "Gripper()" in rows[0][1] and 'name = "Gripper"' in blockers
