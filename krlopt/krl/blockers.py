@@ -131,11 +131,16 @@ def rank(run: Callable[[str], list[MoveState]], base: str = "", steps: int = MAX
         if not candidates:
             break
         blocked = [{c[0] for c in st.causes} for st in states if not st.resolvable]
+        liftable = [keys for keys in blocked  # a move some cause of which no entry lifts stays blocked
+                    if all(counted.get(k, (0, "", None))[2] is not None and k not in invalid for k in keys)]
+
+        def share(key, liftable=liftable):  # each move it helps, by the share of its causes still open
+            return sum(1 / len(keys - taken) for keys in liftable if key in keys)
 
         def gain(key, blocked=blocked):  # the moves whose every cause this hint and those above lift
             return sum(1 for keys in blocked if key in keys and keys <= taken | {key})
 
-        n, key = max(candidates, key=lambda c: (c[0], gain(c[1]), str(c[1])))
+        n, key = max(candidates, key=lambda c: (round(share(c[1]), 9), c[0], gain(c[1]), str(c[1])))
         _, cause, hint = counted[key]
         taken.add(key)
         tried = text + ("\n" if text and not text.endswith("\n") else "") + ("\n" if text else "") + hint
