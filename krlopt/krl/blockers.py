@@ -6,9 +6,10 @@ its root (:meth:`Cause.root`), so "after CALL a() ...: after CALL SetBaseTool() 
 direct call of SetBaseTool() are one blocker. The ranking re-runs the analysis: the first
 hint is the one lifting the cause that blocks the most moves; with it taken, the analysis runs
 again (lifting a cause can show the next one on the same paths), and so on. Each step takes
-the hint whose cause blocks the most moves still blocked, between equals the one completing
-the most moves (every cause on a move's paths lifted by it and the hints above; taking the
-completing one first loses the pairs of causes that block the same moves). ``unlocks_after``
+the hint with the largest share of the moves it helps complete (a blocked move counts
+1 / its causes still open for each of them, and nothing when a cause on it has no hint: two
+causes on the same moves share them, and the second gets them whole once the first is taken),
+between equals the one blocking the most moves, then the one completing the most. ``unlocks_after``
 is the number of resolvable moves with this hint and all above it, as that re-run counts them.
 """
 
