@@ -106,7 +106,7 @@ def test_dry_run_writes_no_programs(tmp_path):
     result = _optimize([SAMPLES, "--all-ptp", "--dry-run", "--report", report, "--jobs", "1"])
     assert result.exit_code == 0, result.output
     assert report.is_file()
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["p.csv"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["p.csv", "p.summary.csv"]  # report, summary
 
 
 def test_palletising_cell_with_payload_tool_and_base(tmp_path):
