@@ -10,7 +10,15 @@ from ..batch import run_batch
 from ..pipeline import SAVING_THRESHOLD_J, SAVING_THRESHOLD_SHARE, Settings
 from ..report.moves import batch_document, moves_table, summary_line
 from ..robot.description import load_robot
-from ._common import dynamics_options, finite, json_dumps, motion_options, variant_choice, variant_options
+from ._common import (
+    dynamics_options,
+    finite,
+    given_on_command_line,
+    json_dumps,
+    motion_options,
+    variant_choice,
+    variant_options,
+)
 
 
 @click.command("optimize")
@@ -86,7 +94,8 @@ def command(paths, outdir, all_ptp, robot, inertia, model, energy_model, motion,
                         adjust=adjust, cell=None if cell_path is None else str(cell_path),
                         soft_limit_margin_deg=soft_limit_margin, motion=motion,
                         time_tolerance=time_tolerance, slack_s=slack_s, min_saving_j=min_saving_j,
-                        hints=hints_path, **chosen)
+                        hints=hints_path,
+                        given=given_on_command_line(slack="slack_s", max_deviation="max_deviation"), **chosen)
     batch = run_batch(list(paths), outdir, settings, config=config_path, n_jobs=n_jobs,
                       scheduler=scheduler, report_path=report_path, progress=progress)
     if fmt == "json":

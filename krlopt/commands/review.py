@@ -8,7 +8,7 @@ import click
 
 from ..errors import where
 from ..pipeline import Settings
-from ._common import dynamics_options, motion_options, variant_choice, variant_options
+from ._common import dynamics_options, given_on_command_line, motion_options, variant_choice, variant_options
 
 
 @click.command("review")
@@ -27,9 +27,12 @@ from ._common import dynamics_options, motion_options, variant_choice, variant_o
 @click.option("--jobs", "n_jobs", type=click.IntRange(min=1), default=None,
               help="Worker processes for the moves [default: all cores].")
 @click.option("--progress/--no-progress", default=True, help="Progress bar on stderr (on a terminal).")
+@click.option("--hints", "hints_path", type=click.Path(exists=True, dir_okay=False), default=None,
+              help="Project file with facts the code cannot show, as given to optimize [default: "
+                   "krlopt.toml of ORIGDIR, else of OUTDIR].")
 def command(orig: Path, out: Path, page: Path, robot, inertia, model, energy_model, motion, time_tolerance,
             slack_s, robust, variant_names, no_compensation, no_friction, tradeoff_text, cell_path, n_jobs,
-            progress) -> None:
+            progress, hints_path) -> None:
     """Write a review page of the via points krlopt put into OUT (compared with ORIG).
 
     Per move: the numbers (energy before/after, saving, speed margins, peak torques, TCP
@@ -43,7 +46,7 @@ def command(orig: Path, out: Path, page: Path, robot, inertia, model, energy_mod
     from .. import __version__
     from ..backup.archive import is_archive
     from ..emit.write import write_atomic
-    from ..report.review import render_review, totals
+    from ..report.review import render_review, review_potential, totals
 
     for root, name in ((orig, "ORIGDIR"), (out, "OUTDIR")):
         if not root.is_dir() and not is_archive(root):
@@ -60,7 +63,8 @@ def command(orig: Path, out: Path, page: Path, robot, inertia, model, energy_mod
     settings = Settings(robot=robot, inertia=inertia, model=model, energy_model=energy_model,
                         compensation=not no_compensation, friction=not no_friction,
                         cell=None if cell_path is None else str(cell_path), motion=motion,
-                        time_tolerance=time_tolerance, slack_s=slack_s,
+                        time_tolerance=time_tolerance, slack_s=slack_s, hints=hints_path,
+                        given=given_on_command_line(slack="slack_s"),
                         **variant_choice(robot, robust, variant_names))
     from ..execute import default_jobs
 
@@ -68,7 +72,8 @@ def command(orig: Path, out: Path, page: Path, robot, inertia, model, energy_mod
     if not data.moves and not data.diffs and not data.failed:
         raise click.UsageError(f"nothing to review: {out} has no changes against {orig}")
     data.meta["version"] = __version__
-    html = render_review(data.moves, data.diffs, data.meta, other_moves=data.other_moves, failed=data.failed)
+    html = render_review(data.moves, data.diffs, data.meta, other_moves=data.other_moves, failed=data.failed,
+                         potential=review_potential(orig, settings, len(data.moves)))
     write_atomic(page, html.encode("utf-8"))
     t = totals(data.moves)
     click.echo(str(page))

@@ -6,9 +6,10 @@ its root (:meth:`Cause.root`), so "after CALL a() ...: after CALL SetBaseTool() 
 direct call of SetBaseTool() are one blocker. The ranking re-runs the analysis: the first
 hint is the one lifting the cause that blocks the most moves; with it taken, the analysis runs
 again (lifting a cause can show the next one on the same paths), and so on. Each step takes
-the hint whose cause blocks the most moves still blocked, between equals the one completing
-the most moves (every cause on a move's paths lifted by it and the hints above; taking the
-completing one first loses the pairs of causes that block the same moves). ``unlocks_after``
+the hint with the largest share of the moves it helps complete (a blocked move counts
+1 / its causes still open for each of them, and nothing when a cause on it has no hint: two
+causes on the same moves share them, and the second gets them whole once the first is taken),
+between equals the one blocking the most moves, then the one completing the most. ``unlocks_after``
 is the number of resolvable moves with this hint and all above it, as that re-run counts them.
 """
 
@@ -131,11 +132,16 @@ def rank(run: Callable[[str], list[MoveState]], base: str = "", steps: int = MAX
         if not candidates:
             break
         blocked = [{c[0] for c in st.causes} for st in states if not st.resolvable]
+        liftable = [keys for keys in blocked  # a move some cause of which no entry lifts stays blocked
+                    if all(counted.get(k, (0, "", None))[2] is not None and k not in invalid for k in keys)]
+
+        def share(key, liftable=liftable):  # each move it helps, by the share of its causes still open
+            return sum(1 / len(keys - taken) for keys in liftable if key in keys)
 
         def gain(key, blocked=blocked):  # the moves whose every cause this hint and those above lift
             return sum(1 for keys in blocked if key in keys and keys <= taken | {key})
 
-        n, key = max(candidates, key=lambda c: (c[0], gain(c[1]), str(c[1])))
+        n, key = max(candidates, key=lambda c: (round(share(c[1]), 9), c[0], gain(c[1]), str(c[1])))
         _, cause, hint = counted[key]
         taken.add(key)
         tried = text + ("\n" if text and not text.endswith("\n") else "") + ("\n" if text else "") + hint

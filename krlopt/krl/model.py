@@ -96,6 +96,8 @@ class Flag:
     options: dict[str, str]
     span: Span
     error: Exception | None = None  # a KrlDataError when the flag does not parse: its move fails alone
+    sources: dict[str, str] = field(default_factory=dict)  # option -> "krlopt.toml:7" ([[move]] entries)
+    written: bool = True  # a ;@krlopt line in the program (False: only a [[move]] entry selects it)
 
 
 @dataclass

@@ -327,11 +327,12 @@ def _axis_rows(m: ReviewMove) -> list[dict]:
 
 
 def render_review(moves: list[ReviewMove], diffs: list[FileDiff], meta: dict, *,
-                  other_moves: list[MoveResult] = (), failed: list[dict] = ()) -> str:
+                  other_moves: list[MoveResult] = (), failed: list[dict] = (), potential=()) -> str:
     """The review page as HTML text: summary, one section per move, unrecognised changes, failures.
 
     ``meta`` holds free ``label -> value`` pairs shown in the header (folders, robot, models).
-    Plots are drawn from each move's ``curves`` (none when it is None).
+    Plots are drawn from each move's ``curves`` (none when it is None). ``potential``: the
+    backup's summary (:func:`review_potential`), shown when given.
     """
     from markupsafe import Markup
 
@@ -353,7 +354,15 @@ def render_review(moves: list[ReviewMove], diffs: list[FileDiff], meta: dict, *,
     return template.render(moves=views, totals=totals(moves), meta=meta, unrecognised=unrecognised,
                            unrecognised_files=sorted({h.path for h in unclaimed} - claimed_files),
                            other_moves=list(other_moves), failed=list(failed),
-                           changed_files=len(diffs))
+                           changed_files=len(diffs), potential=list(potential))
+
+
+def review_potential(orig, settings, via_points: int) -> list:
+    """The summary of the optimised input ORIG (:mod:`krlopt.report.potential`): its PTP moves,
+    how many are resolvable, ``via_points`` optimised, and its top blockers."""
+    from .potential import root_potential
+
+    return [root_potential(orig, via_points, robot=settings.robot, hints=settings.hints)]
 
 
 # ---------------------------------------------------------------- collecting from two trees
@@ -573,6 +582,7 @@ def collect_review(orig: Path | str, out: Path | str, settings, tradeoff=DEFAULT
     from ..backup.identify import attach_robots
     from ..batch import collect_inputs, program_jobs
     from ..cell import run_cell
+    from ..krl.hints import hints_of_written_tree  # the optimised input's facts, --hints first
     from ..motion.models import effective_motion
 
     orig, out = Path(orig), Path(out)
@@ -584,7 +594,8 @@ def collect_review(orig: Path | str, out: Path | str, settings, tradeoff=DEFAULT
     diffs = [d for d in diffs if d.path not in reports]
     changed = {d.path for d in diffs if d.status != "removed"}
     warnings: list[str] = []
-    jobs = [j for j in program_jobs(collect_inputs([out], warnings), [out], None)
+    jobs = [j for j in program_jobs(collect_inputs([out], warnings), [out], None,
+                                    hints=hints_of_written_tree(settings.hints, orig, out))
             if {j.src_rel, j.dat_rel} & changed]
     attach_robots(jobs, [out], settings.robot, warnings)  # the robot each backup tree names, as optimize
     dry = replace(settings, dry_run=True, update=False, written_only=True)
