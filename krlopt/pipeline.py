@@ -217,7 +217,7 @@ def _optimise_resolved(program, motion, settings: Settings, record: MoveResult, 
     slack = float(flag_opts.get("slack", settings.slack_s))
     # a lower VEL/ACC of the via needs a PDAT of its own: only inline forms get one
     slow_via = slack > 0 and motion.inline_form is not None and motion.kind == "PTP" and existing is None
-    cases = None if motion_name == "polynomial" else _model_cases(desc, dyn, model, settings, ctx_end.load)
+    cases = None if motion_name == "polynomial" else model_cases(desc, dyn, model, settings, ctx_end.load)
     result = optimize_move(dyn, model, start.axes, end.axes, spec, step=settings.step_s,
                            energy_model=settings.energy_model,
                            time_tolerance=settings.time_tolerance, slack_s=slack, slow_via=slow_via,
@@ -287,8 +287,11 @@ def _optimise_resolved(program, motion, settings: Settings, record: MoveResult, 
     return via, written.vel_percent, written.acc_percent
 
 
-def _model_cases(desc, dyn, model, settings: Settings, payload):
-    """The controller variants the via must hold on (nominal first), or None with --nominal."""
+def model_cases(desc, dyn, model, settings: Settings, payload):
+    """The controller variants the via must hold on (nominal first), or None with --nominal: each
+    a :class:`ModelCase` of the variant's dynamics (the run's inertia, ``payload``, compensation,
+    model and friction) and ``model`` (a ControllerMotion reads its variant's [motion] from the
+    dynamics' description). The review runs the same cases."""
     if settings.nominal:
         return None
     variants = motion_variants(desc, settings.variants)

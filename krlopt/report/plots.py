@@ -44,6 +44,27 @@ def speeds_svg(curves, prefix: str = "") -> str:
     return chart_svg(panels, 3, "Axis speeds against their limits")
 
 
+def _speed_panels(curves, label: str) -> list[Panel]:
+    panels = [Panel(f"A{i + 1}, {label}", "t [s]", "speed [deg/s]",
+                    [Line(curves.t, curves.qd_before[:, i], **BEFORE),
+                     Line(_after_t(curves), curves.qd_after[:, i], **AFTER)]) for i in range(6)]
+    for i, panel in enumerate(panels):
+        limit = float(curves.speed_limit_deg_s[i])
+        panel.hlines = [(limit, LIMIT_COLOUR, LIMIT_DASH), (-limit, LIMIT_COLOUR, LIMIT_DASH)]
+    return panels
+
+
+def variant_speeds_svg(nominal, worst, worst_name: str, prefix: str = "") -> str:
+    """Axis speeds [deg/s] against their limits, before and after, of the nominal controller
+    model (left) beside those of the worst controller variant ``worst_name`` (right), one row per
+    axis on a shared time axis."""
+    left, right = _speed_panels(nominal, "nominal"), _speed_panels(worst, worst_name)
+    panels = [p for pair in zip(left, right, strict=True) for p in pair]
+    panels[0].lines.append(Line(np.array([]), np.array([]), LIMIT_COLOUR, LIMIT_DASH, 1.0, "speed limit"))
+    return chart_svg(panels, 2, f"Axis speeds: nominal (left) and the worst variant, {worst_name} (right)",
+                     panel_height=110.0)
+
+
 def power_svg(curves, prefix: str = "") -> str:
     """Summed mechanical power [W] of all axes over time, before and after."""
     kilo = max(np.abs(curves.power_before).max(), np.abs(curves.power_after).max()) > 5e3

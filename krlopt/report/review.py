@@ -60,6 +60,43 @@ class MoveCurves:
 
 
 @dataclass
+class VariantRun:
+    """One controller variant's figures of a move: both programs (original, with the via as
+    written) as that variant of the controller runs them."""
+
+    name: str
+    duration_before_s: float
+    duration_after_s: float
+    energy_before_j: float
+    energy_after_j: float
+
+    @property
+    def time_change_s(self) -> float:
+        return self.duration_after_s - self.duration_before_s
+
+    @property
+    def saving_j(self) -> float:
+        return self.energy_before_j - self.energy_after_j
+
+    @property
+    def saving_pct(self) -> float:
+        return 100.0 * self.saving_j / self.energy_before_j if self.energy_before_j > 0 else 0.0
+
+    @classmethod
+    def from_simulations(cls, name: str, before, after) -> VariantRun:
+        return cls(name, float(before.duration_s), float(after.duration_s), float(before.energy_j),
+                   float(after.energy_j))
+
+
+def worst_variant(runs: list[VariantRun]) -> VariantRun | None:
+    """The variant the via costs most: the largest time change (to 0.1 ms, as the pipeline
+    rounds it), on a tie the smallest saving (%); the first of equals; None without runs."""
+    if not runs:
+        return None
+    return max(runs, key=lambda r: (round(r.time_change_s, 4), -round(r.saving_pct, 6)))
+
+
+@dataclass
 class ReviewMove:
     """One move krlopt gave a via point, with everything the page shows. Tuples are (6,)."""
 
@@ -92,6 +129,25 @@ class ReviewMove:
     tcp: object = None  # krlopt.report.tcp_views.TcpPaths: the TCP paths and the cell, for the views
     output_line: int | None = None  # the move's line in the output file (``line`` is the input's)
     caveats: list[str] = field(default_factory=list)  # the energy model's artefacts (grid, regeneration)
+    # robust review: every controller variant run, nominal (default) first; empty with --nominal
+    variants: list[VariantRun] = field(default_factory=list)
+    worst_variant: str | None = None  # the name of :func:`worst_variant` of ``variants``
+    worst_curves: MoveCurves | None = None  # its curves (None when the nominal one is the worst)
+
+    @property
+    def saving_pct_range(self) -> tuple[float, float] | None:
+        """(min, max) saving [%] over the controller variants (None without several)."""
+        if len(self.variants) < 2:
+            return None
+        values = [v.saving_pct for v in self.variants]
+        return min(values), max(values)
+
+    @property
+    def worst_time_change_s(self) -> float | None:
+        """The largest time change over the controller variants [s] (None without several)."""
+        if len(self.variants) < 2:
+            return None
+        return max(v.time_change_s for v in self.variants)
 
     @property
     def time_change_s(self) -> float | None:
@@ -287,6 +343,16 @@ def _figures(move: ReviewMove, index: int) -> list[str]:
             ((angles_svg, "q"), (speeds_svg, "v"), (power_svg, "p"))]
 
 
+def _variant_figure(move: ReviewMove, index: int) -> str:
+    """The worst controller variant's axis speeds beside the nominal ones as SVG ('' when the
+    nominal model is the worst or there are no variants)."""
+    if move.worst_curves is None or move.curves is None:
+        return ""
+    from .plots import variant_speeds_svg
+
+    return variant_speeds_svg(move.curves, move.worst_curves, move.worst_variant or "", f"m{index}w")
+
+
 def _tradeoff_figure(move: ReviewMove, index: int) -> str:
     """The move's time-energy curve as SVG ('' without one)."""
     if not move.tradeoff:
@@ -298,11 +364,10 @@ def _tradeoff_figure(move: ReviewMove, index: int) -> str:
 
 def move_tradeoff(dyn, record: MoveResult, ctx: _Context, settings, slacks) -> list:
     """Best energy of the move at each slack [s] on the review's motion model."""
-    from ..motion.models import effective_motion, motion_model
+    from ..motion.models import motion_model
     from ..optimize.tradeoff import tradeoff
 
-    name = record.motion or effective_motion(settings.motion, settings.model)  # what the pipeline ran
-    model = motion_model(name, record.duration_s)
+    model = motion_model(_motion_name(record, settings), record.duration_s)
     return tradeoff(dyn, model, _axes(record.start), _axes(record.end), slacks, _spec(ctx), settings.step_s,
                     record.energy_model, settings.time_tolerance, ctx.tool)
 
@@ -312,7 +377,22 @@ def totals(moves: list[ReviewMove]) -> dict:
     before = sum(m.energy_before_j for m in moves)
     after = sum(m.energy_after_j for m in moves)
     return {"moves": len(moves), "before_j": before, "after_j": after, "saving_j": before - after,
-            "saving_pct": 100.0 * (before - after) / before if before > 0 else 0.0}
+            "saving_pct": 100.0 * (before - after) / before if before > 0 else 0.0,
+            "saving_pct_range": _total_saving_range(moves)}
+
+
+def _total_saving_range(moves: list[ReviewMove]) -> tuple[float, float] | None:
+    """(min, max) over the controller variants of the moves' summed saving [%], when every move
+    ran the same variants (None otherwise: the sums would mix controllers)."""
+    names = [tuple(v.name for v in m.variants) for m in moves]
+    if not moves or len(set(names)) != 1 or len(names[0]) < 2:
+        return None
+    shares = []
+    for k in range(len(names[0])):
+        before = sum(m.variants[k].energy_before_j for m in moves)
+        after = sum(m.variants[k].energy_after_j for m in moves)
+        shares.append(100.0 * (before - after) / before if before > 0 else 0.0)
+    return min(shares), max(shares)
 
 
 def _axis_rows(m: ReviewMove) -> list[dict]:
@@ -346,6 +426,7 @@ def render_review(moves: list[ReviewMove], diffs: list[FileDiff], meta: dict, *,
             "index": i, "m": move, "hunks": [_hunk_view(h) for h in hunks],
             "figures": [Markup(svg) for svg in _figures(move, i)],
             "tradeoff_figure": Markup(_tradeoff_figure(move, i)),
+            "variant_figure": Markup(_variant_figure(move, i)),
             "axes": _axis_rows(move),
             "tcp_html": Markup(tcp_views_html(move.tcp, f"m{i}")),
         })
@@ -429,13 +510,20 @@ def _spec(ctx: _Context):
     return MoveSpec(ctx.vel_percent, ctx.acc_percent, ctx.approx or EXACT_STOP, ctx.via_approx or VIA_APPROX)
 
 
-def _simulate_both(dyn, record: MoveResult, ctx: _Context, settings):
-    """Both programs (original, with the via as written) as the motion model runs them."""
-    from ..motion.models import effective_motion, motion_model
+def _motion_name(record: MoveResult, settings) -> str:
+    from ..motion.models import effective_motion
+
+    return record.motion or effective_motion(settings.motion, settings.model)  # what the pipeline ran
+
+
+def _simulate_both(dyn, record: MoveResult, ctx: _Context, settings, model=None):
+    """Both programs (original, with the via as written) as the motion model runs them
+    (``model``, or the one the pipeline ran)."""
+    from ..motion.models import motion_model
     from ..motion.simulate import simulate_motion
 
-    name = record.motion or effective_motion(settings.motion, settings.model)  # what the pipeline ran
-    model = motion_model(name, record.duration_s)
+    if model is None:
+        model = motion_model(_motion_name(record, settings), record.duration_s)
     spec, start, end = _spec(ctx), _axes(record.start), _axes(record.end)
     kw = dict(step=settings.step_s, energy_model=record.energy_model, tool=ctx.tool)
     before = simulate_motion(dyn, model, start, spec.original(end), **kw)
@@ -509,12 +597,37 @@ def _review_task(task: _MoveTask, settings, cell, slacks) -> ReviewMove:
     before, after = _simulate_both(dyn, record, ctx, settings)
     move = review_move(replace(record, line=task.input_line), before, after, dyn.desc, task.files)
     move.output_line = record.line
+    _review_variants(move, dyn, record, ctx, settings, before, after)
     move.notes += list(task.notes)
     move.caveats = saving_notes(before, after, record.energy_model)
     if slacks:
         move.tradeoff = move_tradeoff(dyn, record, ctx, settings, slacks)
     move.tcp = tcp_paths(dyn.desc, before, after, cell)
     return move
+
+
+def _review_variants(move: ReviewMove, dyn, record: MoveResult, ctx: _Context, settings, before,
+                     after) -> None:
+    """Both programs on every controller variant the run names (the pipeline's cases, nominal
+    first, whose runs are ``before`` and ``after``): ``move.variants``, the worst one and its
+    curves. Nothing with ``--nominal``, on the polynomial or on a robot with one variant."""
+    from .. import pipeline
+    from ..motion.models import motion_model
+
+    name = _motion_name(record, settings)
+    if settings.nominal or name == "polynomial":
+        return
+    cases = pipeline.model_cases(dyn.desc, dyn, motion_model(name, record.duration_s), settings, ctx.load)
+    if not cases or len(cases) < 2:
+        return
+    sims = {cases[0].name: (before, after)}
+    for case in cases[1:]:
+        sims[case.name] = _simulate_both(case.dyn, record, ctx, settings, case.motion)
+    move.variants = [VariantRun.from_simulations(n, *pair) for n, pair in sims.items()]
+    worst = worst_variant(move.variants)
+    move.worst_variant = worst.name
+    if worst.name != cases[0].name:
+        move.worst_curves = MoveCurves.from_simulations(*sims[worst.name])
 
 
 def _in_order(fn, items: list, n_jobs: int, bar) -> list:
@@ -597,6 +710,11 @@ def collect_review(orig: Path | str, out: Path | str, settings, tradeoff=DEFAULT
                                                                                     settings.model),
                                                    "robot": settings.robot or "the backup's (default "
                                                                               "kr210-r2700-2)"})
+    data.meta["controller variants"] = (
+        "nominal only (--nominal)" if settings.nominal else
+        "" if effective_motion(settings.motion, settings.model) == "polynomial" else
+        "every member of the robot's set" if settings.variants is None else
+        "default, " + ", ".join(n for n in settings.variants if n != "default"))
     if reports:
         data.meta["not reviewed"] = ", ".join(reports) + " (krlopt's report, not a program)"
     cell = run_cell(settings.cell, (str(out),))  # --cell and the backup's KUKA workspaces
