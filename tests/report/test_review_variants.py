@@ -118,3 +118,24 @@ def test_nominal_review_has_no_variant_section(optimised, tmp_path):
     assert "nominal only (--nominal)" in html
     data = collect_review(SAMPLE, out, Settings(nominal=True), tradeoff=())
     assert all(not m.variants and m.saving_pct_range is None for m in data.moves)
+
+
+def test_page_when_the_nominal_model_is_the_worst():
+    """Hand-made records: the nominal one takes the most time, so there is no second chart; the
+    range and the marked row follow the records."""
+    from krlopt.report.review import render_review
+
+    from .test_review import hand_move
+
+    runs = [VariantRun("default", 1.2, 1.25, 1234.5, 1000.25),
+            VariantRun("wrist_capped", 1.3, 1.31, 1300.0, 1200.0)]
+    move = hand_move(variants=runs, worst_variant=worst_variant(runs).name)
+    html = render_review([move], [], {})
+    assert check(html).errors == []
+    assert move.worst_variant == "default"
+    assert "The nominal model is the worst variant" in html
+    assert "the worst variant," not in html
+    low, high = 100 * 100 / 1300, 100 * 234.25 / 1234.5  # 7.7 and 19.0 %
+    assert f"19.0 ({low:.1f}–{high:.1f})" in html
+    row = html[html.index('<tr class="worst">'):]
+    assert row[:row.index("</tr>")].startswith('<tr class="worst"><th>default (nominal)')
