@@ -47,3 +47,32 @@ def tree_hash(root: Path) -> str:
         digest.update(str(path.relative_to(root)).encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()
+
+
+def palettieren_with_two_vias(out: Path) -> Path:
+    """samples/palettieren as ``krlopt optimize --nominal --all-ptp`` writes it (one via point,
+    XViaJustOptUp before the move to XABLAGE), plus a second via point XViaJustOptUp2 before the
+    move to the literal pose (ORIG line 15, OUT line 17) written by the same emit stage at the
+    middle of that move. The optimiser no longer writes that one itself (it saves 1 J, under
+    --min-saving's 1 % of the move), and the revert/check tests need two via points in one file.
+    ``--nominal``: these tests are about revert and check, not the (robust by default) optimiser."""
+    from click.testing import CliRunner
+
+    from krlopt.cli import cli
+    from krlopt.emit.plan import plan_via_points
+    from krlopt.emit.write import write_atomic
+    from krlopt.krl.parse import parse_program
+    from krlopt.measure.program import program_move
+
+    orig = SAMPLES / "palettieren"
+    done = CliRunner().invoke(cli, ["optimize", str(orig), "-o", str(out), "--all-ptp", "--nominal",
+                                    "--no-progress", "--jobs", "1"])
+    assert done.exit_code == 0, done.output
+    move = program_move(orig / "Umsetzen.src", 15, None, orig)
+    program = parse_program(out / "Umsetzen.src")
+    (motion,) = [m for m in program.motions if m.line == 16]
+    middle = [float(x) for x in (move.start + move.end) / 2]
+    edit = plan_via_points(program, [(motion, middle)])
+    write_atomic(out / "Umsetzen.src", edit.src_bytes)
+    write_atomic(program.dat.source.path, edit.dat_bytes)
+    return out

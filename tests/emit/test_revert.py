@@ -14,7 +14,7 @@ from krlopt.emit.plan import EmitError, plan_via_points
 from krlopt.emit.revert import RevertError, revert, via_points
 from krlopt.errors import KrlError
 from krlopt.krl.parse import parse_program
-from tests.conftest import CORPUS, SAMPLES, corpus_files, tree_hash
+from tests.conftest import CORPUS, SAMPLES, corpus_files, palettieren_with_two_vias, tree_hash
 
 
 def _run(*args):
@@ -23,10 +23,8 @@ def _run(*args):
 
 @pytest.fixture(scope="module")
 def optimized(tmp_path_factory):
-    """samples/palettieren optimized (--all-ptp: two plain via points in Umsetzen.src)."""
-    out = tmp_path_factory.mktemp("rv") / "out"
-    done = _run("optimize", SAMPLES / "palettieren", "-o", out, "--all-ptp", "--no-progress", "--jobs", "1")
-    assert done.exit_code == 0, done.output
+    """samples/palettieren with two plain via points in Umsetzen.src, as krlopt writes them."""
+    out = palettieren_with_two_vias(tmp_path_factory.mktemp("rv") / "out")
     assert tree_hash(out) != tree_hash(SAMPLES / "palettieren")
     return out
 

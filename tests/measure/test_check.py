@@ -12,7 +12,7 @@ from click.testing import CliRunner
 from krlopt.cli import cli
 from krlopt.measure.program import program_move
 from krlopt.measure.trace_writer import write_trace
-from tests.conftest import SAMPLES, tree_hash
+from tests.conftest import SAMPLES, palettieren_with_two_vias, tree_hash
 
 from .trace_sim import SimMove, simulate
 
@@ -25,10 +25,8 @@ def _run(*args):
 
 @pytest.fixture(scope="module")
 def out(tmp_path_factory):
-    folder = tmp_path_factory.mktemp("check") / "out"
-    done = _run("optimize", ORIG, "-o", folder, "--all-ptp", "--no-progress", "--jobs", "1")
-    assert done.exit_code == 0, done.output
-    return folder
+    """ORIG with two via points (lines 9 and 16 of OUT, before the moves on lines 11 and 17)."""
+    return palettieren_with_two_vias(tmp_path_factory.mktemp("check") / "out")
 
 
 def _poses(out):
@@ -71,10 +69,12 @@ def test_verdicts_exit_3_and_the_report_revert_reads(out, tmp_path, prog):
     a, b = by_line[11], by_line[17]
     assert a["verdict"] == "kept" and b["verdict"] == "revert"
     assert a["before"]["matched_by"] == ("motion info" if prog else "pose")
-    # the forecast is optimize's (its report: 2.695 s -> -0.017 s, 1.428 s -> +0.029 s)
+    # the forecast is optimize's (its report on OUT, --nominal: 2.695 s -> -0.017 s for the via it
+    # wrote, 1.428 s -> +0.074 s for the hand-placed one it reports as already written)
     assert a["forecast_before_s"] == pytest.approx(2.695, abs=0.002)
     assert a["forecast_change_s"] == pytest.approx(-0.017, abs=0.002)
-    assert b["forecast_change_s"] == pytest.approx(0.029, abs=0.002)
+    assert b["forecast_before_s"] == pytest.approx(1.428, abs=0.002)
+    assert b["forecast_change_s"] == pytest.approx(0.074, abs=0.002)
     # measured: the simulator's plan change, plus the via motion's start delay (20-80 ms)
     assert -0.15 < a["measured_change_s"] < -0.03
     assert 0.10 < b["measured_change_s"] < 0.22
