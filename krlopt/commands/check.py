@@ -7,7 +7,7 @@ from pathlib import Path
 import click
 
 from ..errors import KrlError
-from ._common import CommandError, finite, format_option, json_dumps
+from ._common import CommandError, finite, format_option, json_dumps, variant_choice, variant_options
 
 EXIT_OK, EXIT_PARTIAL, EXIT_REVERT = 0, 1, 3
 
@@ -32,9 +32,10 @@ EXIT_OK, EXIT_PARTIAL, EXIT_REVERT = 0, 1, 3
               help="Without motion info, a recorded move matches when its ends are this close.")
 @click.option("--report", "report_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
               metavar="FILE.json", help="Write the report (JSON) here, for `krlopt revert --from-check`.")
+@variant_options
 @format_option
 def command(before_trace, after_trace, orig, out, robot, time_tolerance, slack_s, override_pct,
-            pose_tolerance, report_path, fmt) -> None:
+            pose_tolerance, report_path, robust, variant_names, fmt) -> None:
     """Check the via points on the robot: BEFORE_TRACE records ORIG running, AFTER_TRACE records
     OUT running (KUKA.Trace recordings by any file or prefix, or CSV/RSI logs).
 
@@ -48,11 +49,12 @@ def command(before_trace, after_trace, orig, out, robot, time_tolerance, slack_s
     from ..measure.check import check
     from ..measure.load import load_measurement
 
+    chosen = variant_choice(robot, robust, variant_names)
     try:
         before = load_measurement(before_trace, robot=robot, override_pct=override_pct)
         after = load_measurement(after_trace, robot=robot, override_pct=override_pct)
         report = check(before, after, orig, out, robot=robot, time_tolerance=time_tolerance,
-                       slack_s=slack_s, pose_tolerance=pose_tolerance)
+                       slack_s=slack_s, pose_tolerance=pose_tolerance, **chosen)
     except KrlError as exc:
         raise CommandError(str(exc)) from None
     document = report.to_dict()
@@ -78,13 +80,18 @@ def _f(value, spec: str) -> str:
     return "-" if value is None else format(value, spec)
 
 
+def _range(pair) -> str:
+    return "-" if pair is None else f"{pair[0]:+.3f}..{pair[1]:+.3f}"
+
+
 def _table(report) -> str:
     lines = [f"{'program':<22} {'line':>5} {'via point':<16} {'fc_dt_s':>8} {'fc_save_J':>9} "
-             f"{'meas_dt_s':>9} {'meas_save_J':>11} {'budget_s':>8}  verdict"]
+             f"{'fc_dt_range_s':>15} {'meas_dt_s':>9} {'meas_save_J':>11} {'budget_s':>8}  verdict"]
     for m in report.moves:
         lines.append(f"{_tail(m.file, 22):<22} {m.line:>5} {m.via_point[-16:]:<16} "
                      f"{m.forecast_change_s:>+8.3f} "
-                     f"{m.forecast_saving_j:>9.1f} {_f(m.measured_change_s, '+9.3f'):>9} "
+                     f"{m.forecast_saving_j:>9.1f} {_range(m.forecast_change_range_s):>15} "
+                     f"{_f(m.measured_change_s, '+9.3f'):>9} "
                      f"{_f(m.measured_saving_j, '11.1f'):>11} {_f(m.budget_s, '8.3f'):>8}  "
                      f"{m.verdict}: {m.reason}")
     bad = report.to_revert

@@ -54,6 +54,10 @@ class CheckedMove:
     forecast_before_j: float
     forecast_after_j: float
     budget_s: float | None = None
+    # [min, max] over the controller variants the forecast ran in (None: the default model alone)
+    forecast_change_range_s: list[float] | None = None
+    forecast_saving_range_j: list[float] | None = None
+    variants: list[str] | None = None
     before: Measured | None = None
     after: Measured | None = None
     verdict: str = "not recorded"
@@ -199,10 +203,34 @@ def _matching(folder: Path, rel: Path) -> Path | None:
                  if p.is_file() and p.relative_to(folder).as_posix().lower() == key), None)
 
 
+def _forecast_ranges(checked: CheckedMove, written_before, written_after, robot, names) -> None:
+    """The forecast's time change and saving [min, max] over the controller variants."""
+    from ..motion.variants import motion_variants
+    from ..robot.description import load_robot
+    from .program import forecast
+
+    variants = motion_variants(robot if hasattr(robot, "raw") else load_robot(robot), names)
+    if len(variants) < 2:
+        return
+    changes, savings = [checked.forecast_change_s], [checked.forecast_saving_j]
+    for v in variants[1:]:
+        fb, fa = forecast(written_before, v.desc), forecast(written_after, v.desc)
+        changes.append(float(fa.duration_s - fb.duration_s))
+        savings.append(float(fb.energies[ENERGY_MODEL] - fa.energies[ENERGY_MODEL]))
+    checked.forecast_change_range_s = [min(changes), max(changes)]
+    checked.forecast_saving_range_j = [min(savings), max(savings)]
+    checked.variants = [v.name for v in variants]
+
+
 def check(before: Measurement, after: Measurement, orig: Path, out: Path, *, robot=None,
           time_tolerance: float = 0.02, slack_s: float = 0.0,
-          pose_tolerance: float = POSE_TOLERANCE_DEG) -> CheckReport:
-    """Forecast and measured figures of every via point of OUT, with a verdict each."""
+          pose_tolerance: float = POSE_TOLERANCE_DEG, nominal: bool = False,
+          variants=None) -> CheckReport:
+    """Forecast and measured figures of every via point of OUT, with a verdict each.
+
+    The forecast is the default controller model's; unless ``nominal``, the move also carries the
+    range of the forecast over the controller variants (``variants``: names, None for the set), as
+    optimize reports it."""
     from .program import forecast, program_move
 
     orig_root = orig if orig.is_dir() else orig.parent
@@ -236,6 +264,8 @@ def check(before: Measurement, after: Measurement, orig: Path, out: Path, *, rob
             else:
                 checked.verdict = "kept"
                 checked.reason = f"{change:+.3f} s, within the {budget:.3f} s tolerance"
+        if not nominal:
+            _forecast_ranges(checked, written_before, written_after, robot, variants)
         moves.append(checked)
     if not moves:
         warnings.append(f"{out}: no via point krlopt wrote")

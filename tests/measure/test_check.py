@@ -144,3 +144,23 @@ def test_the_thesis_cell_pair_by_fold_header_lines(tmp_path):
                                               str(out), "--format", "json"]).stdout)
     assert doc["compare"]["move"] == 1 and doc["compare"]["joined_with"] == 2
     assert doc["compare"]["pose_error_deg"] < 0.1
+
+
+def test_the_forecast_carries_its_range_over_the_controller_variants(tmp_path):
+    """check forecasts over the same variant set as optimize: the nominal via of the thesis cell
+    costs +0.029 s in the default model and about +0.42 s in the wrist-capped variant (the figure
+    the motion study gives for it); --nominal forecasts with the default model alone."""
+    cell, traces = SAMPLES / "kleben_seitenwand", SAMPLES / "traces" / "kuka"
+    out = tmp_path / "out"
+    runner = CliRunner()
+    optimized = runner.invoke(cli, ["optimize", str(cell), "-o", str(out), "--nominal", "--no-progress"])
+    assert optimized.exit_code == 0
+    args = ["check", str(traces / "thesis_before"), str(traces / "thesis_after"),
+            "--orig", str(cell), "--out", str(out), "--format", "json"]
+    robust = json.loads(runner.invoke(cli, args).stdout)["moves"][0]
+    nominal = json.loads(runner.invoke(cli, [*args, "--nominal"]).stdout)["moves"][0]
+    low, high = robust["forecast_change_range_s"]
+    assert low <= robust["forecast_change_s"] <= high
+    assert high == pytest.approx(0.42, abs=0.01) and len(robust["variants"]) == 8
+    assert nominal["forecast_change_range_s"] is None
+    assert nominal["forecast_change_s"] == pytest.approx(robust["forecast_change_s"])
