@@ -4,7 +4,7 @@
 
 The thesis move on the controller's motion, 2 % budget, dc-bus energy: the nominal search (the
 default variant alone), robust over the six variants docs/robust.md names, and robust over every
-variant of the robot description. Each figure is the median over ``repeats`` runs of this
+member of the description's variant set (the default), and over every stored variant. Each figure is the median over ``repeats`` runs of this
 process' CPU time (the figure to read on a shared machine), with the motions run per move.
 Goal (#25): a robust optimised move <= 300 ms median on a 2-core machine.
 """
@@ -16,7 +16,7 @@ import sys
 import time
 
 from krlopt.motion.controller import ControllerMotion
-from krlopt.motion.variants import motion_variants
+from krlopt.motion.variants import motion_variants, stored_variants
 from krlopt.optimize.executed import ModelCase, MoveSpec, optimize_executed
 from krlopt.robot.description import load_robot
 from krlopt.robot.dynamics import build_dynamics
@@ -26,12 +26,13 @@ from tests.thesis import END, START
 
 def _cases(names):
     model = ControllerMotion()
-    variants = motion_variants(load_robot(None), names)
+    desc = load_robot(None)
+    variants = stored_variants(desc) if names == "all" else motion_variants(desc, names)
     return [ModelCase(v.name, build_dynamics(v.desc), model) for v in variants]
 
 
 def main(repeats: int = 3) -> None:
-    for label, names in (("nominal", ()), ("robust, 7 variants", NAMES), ("robust, every variant", None)):
+    for label, names in (("nominal", ()), ("robust, 7 variants", NAMES), ("robust, the set (default)", None), ("robust, every stored variant", "all")):
         cases = _cases(names)
         times, res = [], None
         for _ in range(repeats):
