@@ -59,8 +59,23 @@ class MoveCurves:
                    before.power.sum(axis=1), after.power.sum(axis=1), None if same else after.t)
 
 
+class _Saving:
+    """saving_j and saving_pct from a record's energy_before_j and energy_after_j."""
+
+    energy_before_j: float
+    energy_after_j: float
+
+    @property
+    def saving_j(self) -> float:
+        return self.energy_before_j - self.energy_after_j
+
+    @property
+    def saving_pct(self) -> float:
+        return 100.0 * self.saving_j / self.energy_before_j if self.energy_before_j > 0 else 0.0
+
+
 @dataclass
-class VariantRun:
+class VariantRun(_Saving):
     """One controller variant's figures of a move: both programs (original, with the via as
     written) as that variant of the controller runs them."""
 
@@ -74,13 +89,6 @@ class VariantRun:
     def time_change_s(self) -> float:
         return self.duration_after_s - self.duration_before_s
 
-    @property
-    def saving_j(self) -> float:
-        return self.energy_before_j - self.energy_after_j
-
-    @property
-    def saving_pct(self) -> float:
-        return 100.0 * self.saving_j / self.energy_before_j if self.energy_before_j > 0 else 0.0
 
     @classmethod
     def from_simulations(cls, name: str, before, after) -> VariantRun:
@@ -97,7 +105,7 @@ def worst_variant(runs: list[VariantRun]) -> VariantRun | None:
 
 
 @dataclass
-class ReviewMove:
+class ReviewMove(_Saving):
     """One move krlopt gave a via point, with everything the page shows. Tuples are (6,)."""
 
     program: str
@@ -155,13 +163,6 @@ class ReviewMove:
             return None
         return self.duration_after_s - self.duration_before_s
 
-    @property
-    def saving_j(self) -> float:
-        return self.energy_before_j - self.energy_after_j
-
-    @property
-    def saving_pct(self) -> float:
-        return 100.0 * self.saving_j / self.energy_before_j if self.energy_before_j > 0 else 0.0
 
     def speed_margins(self, after: bool = True) -> np.ndarray:
         """Limit - peak speed per axis (6,) [deg/s]."""
@@ -562,14 +563,16 @@ def _at_input_line(record: MoveResult, lines: dict[int, int]) -> MoveResult:
 
 
 def is_krlopt_report(path: Path) -> bool:
-    """Whether ``path`` is a report krlopt wrote (``--report``: its CSV header), not a program."""
+    """Whether ``path`` is a report krlopt wrote (``--report``, or the potential summary beside
+    it: their CSV headers), not a program."""
     from ..results import REPORT_COLUMNS
+    from .potential import SUMMARY_COLUMNS
 
     if path.suffix.lower() != ".csv" or not path.is_file():
         return False
     with open(path, "rb") as fh:
         head = fh.read(4096).decode("utf-8-sig", errors="replace").splitlines()
-    return bool(head) and head[0].strip().split(",") == REPORT_COLUMNS
+    return bool(head) and head[0].strip().split(",") in (REPORT_COLUMNS, SUMMARY_COLUMNS)
 
 
 @dataclass
@@ -727,7 +730,9 @@ def collect_review(orig: Path | str, out: Path | str, settings, tradeoff=DEFAULT
         "every member of the robot's set" if settings.variants is None else
         "default, " + ", ".join(n for n in settings.variants if n != "default"))
     if reports:
-        data.meta["not reviewed"] = ", ".join(reports) + " (krlopt's report, not a program)"
+        what = (" (krlopt's reports, not programs)" if len(reports) > 1
+                else " (krlopt's report, not a program)")
+        data.meta["not reviewed"] = ", ".join(reports) + what
     cell = run_cell(settings.cell, (str(out),))  # --cell and the backup's KUKA workspaces
     if cell is not None:
         count = len(cell.workspaces) + len(cell.axis_workspaces)

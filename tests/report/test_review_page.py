@@ -45,7 +45,8 @@ def test_a_report_in_the_output_folder_is_not_a_change(palettieren):
     _, html, result = palettieren
     unrecognised = html[html.index('id="unrecognised"'):html.index('id="failed"')]
     assert "report.csv" not in unrecognised and "None." in unrecognised
-    assert "report.csv (krlopt&#39;s report, not a program)" in html
+    # the report and its potential summary (report.summary.csv) are krlopt's, not programs
+    assert "report.csv, report.summary.csv (krlopt&#39;s reports, not programs)" in html
     assert "in 2 changed file(s)" in result.output  # the program's .src and .dat
 
 
