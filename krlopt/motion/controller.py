@@ -518,7 +518,7 @@ class _Planner:
             inp.max_velocity = [float(np.min(vmax[moving] / dist[moving]))]
             inp.max_jerk = [float(np.min(self.jerk[moving] / dist[moving]))]
             inp.max_acceleration, inp.min_acceleration = [speed_up], [-brake]  # s runs 0 -> 1
-            self._check(self.gen1.calculate(self.inp1, self.traj1), n)
+            self._check(self.gen1, self.inp1, self.traj1, n)
             s, j, p, v, a = (x[:1] for x in _plan_arrays(self.traj1))
             d = (target - q0)[:, None]
             pieces = (np.repeat(s, 6, 0), d * j, q0[:, None] + d * p, d * v, d * a)
@@ -528,7 +528,7 @@ class _Planner:
         inp.target_position = target
         inp.max_velocity, inp.max_acceleration, inp.max_jerk = replan if replan is not None \
             else (vmax, amax.min(axis=-1), self.jerk)
-        self._check(self.gen6.calculate(inp, self.traj6), n)
+        self._check(self.gen6, inp, self.traj6, n)
         return _plan_arrays(self.traj6), float(self.traj6.duration)
 
     def synchronous_limits(self, q0, target, vmax, amax):
@@ -548,7 +548,15 @@ class _Planner:
         return out
 
     @staticmethod
-    def _check(result, n: int) -> None:
+    def _check(gen, inp, traj, n: int) -> None:
+        """Plan ``inp`` into ``traj``; no profile is a :class:`PlanningError`, whether ruckig
+        says so by its result or by raising (its binding raises RuckigError for a failed
+        synchronisation, e.g. a blend whose state sits at a speed limit)."""
+        try:
+            result = gen.calculate(inp, traj)
+        except ruckig.RuckigError as exc:
+            why = str(exc).strip().splitlines()[0]
+            raise PlanningError(f"ruckig cannot plan PTP segment {n + 1}: {why}") from exc
         if result not in (ruckig.Result.Working, ruckig.Result.Finished):
             raise PlanningError(f"ruckig cannot plan PTP segment {n + 1}: {result}")
 

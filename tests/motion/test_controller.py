@@ -408,3 +408,25 @@ def test_after_an_exact_stop_the_next_segment_commands(dyn, model, blend):
     # a via equal to the start takes no time: the move's own VEL is in force from the start
     run = m.run(dyn, START, [PtpSegment(START, 30.0, approx=Approximation("cdis", 500.0)), PtpSegment(HOME)])
     assert np.all(run.segment == 1) and np.allclose(run.speed_limit_deg_s, speeds)
+
+
+def test_a_blend_ruckig_cannot_synchronise_is_a_planning_error():
+    """The replan variant's blend on samples/traces/calibration line 38 (a finite-difference
+    step of the robust search): ruckig's binding RAISES RuckigError there (step 2, t sync) rather
+    than returning an error result; it was reported as an internal error and failed the move."""
+    from krlopt.motion.base import PlanningError
+    from krlopt.motion.controller import _Planner
+
+    jerk = [1549.637581429489, 1605.632888993747, 727.9389983353653, 8455.942550430576, 7077.54643283132,
+            9935]
+    state = (np.array([-47.84999999999999, -76.50500000000001, 101.615, -37.40249999999999,
+                       -31.52499999999999, 17.55349999999998]),
+             np.array([32.80357280357281, -33.98891198891199, 15.40940940940942, 179, 149.8213598213598,
+                       -210.3094941094942]), np.zeros(6))
+    replan = ([32.8035728035728, 33.98891198891198, 15.40940940940942, 179, 149.8213598213598,
+               218.8935550935551],
+              [129.327699983468, 134.00088578119, 60.75141537038544, 1151.220039242654, 863.4750284528864,
+               34569.82912847649], jerk)
+    target = np.array([-30.0, -95, 110, 60, 50, -100])
+    with pytest.raises(PlanningError, match="segment 3"):
+        _Planner(jerk).plan(state, target, np.array(replan[0]), np.ones((6, 2)), 2, replan)
