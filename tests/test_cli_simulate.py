@@ -106,17 +106,22 @@ def test_thesis_reproduction_from_the_command_line():
 def test_optimize_on_grid_energy_agrees_with_the_optimize_command():
     """simulate --optimize --energy grid minimises the grid energy of the executed motion, as
     `krlopt optimize --energy grid` does for the same move (before, it minimised the DC-link
-    part and reported a different via)."""
+    part and reported a different via); both robust by default (simulate --optimize ran the
+    nominal model alone while optimize ran the variant set) and both nominal with --nominal."""
     from pathlib import Path
 
     sample = Path(__file__).resolve().parents[1] / "samples" / "kleben_seitenwand"
-    batch = CliRunner().invoke(cli, ["optimize", str(sample), "--energy", "grid", "--dry-run",
-                                     "--format", "json"])
-    assert batch.exit_code == 0, batch.output
-    move = next(m for m in json.loads(batch.stdout)["moves"] if m["point"] == "XHOME" and m["line"] == 78)
-    res = run("--optimize", "--energy", "grid", "--format", "json")
-    assert res.exit_code == 0, res.output
-    opt = json.loads(res.stdout)["optimization"]
-    assert opt["energy_model"] == "grid"
-    assert opt["energy_optimized_j"] == pytest.approx(move["energy_optimized_j"], rel=1e-5)
-    assert opt["energy_initial_j"] == pytest.approx(move["energy_initial_j"], rel=1e-5)
+    found = {}
+    for choice in ((), ("--nominal",)):
+        batch = CliRunner().invoke(cli, ["optimize", str(sample), "--energy", "grid", "--dry-run",
+                                         "--format", "json", *choice])
+        assert batch.exit_code == 0, batch.output
+        move = next(m for m in json.loads(batch.stdout)["moves"] if m["point"] == "XHOME" and m["line"] == 78)
+        res = run("--optimize", "--energy", "grid", "--format", "json", *choice)
+        assert res.exit_code == 0, res.output
+        opt = json.loads(res.stdout)["optimization"]
+        assert opt["energy_model"] == "grid"
+        assert opt["energy_optimized_j"] == pytest.approx(move["energy_optimized_j"], rel=1e-5)
+        assert opt["energy_initial_j"] == pytest.approx(move["energy_initial_j"], rel=1e-5)
+        found[choice] = opt["energy_optimized_j"]
+    assert found[()] != pytest.approx(found[("--nominal",)], rel=1e-3)  # the choice is honoured

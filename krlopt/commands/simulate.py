@@ -258,9 +258,9 @@ def command(start_text, end_text, via_text, no_via, motion_name, cdis_mm, durati
             summary["power_timing_share"] = float(share)
         chosen = variant_choice(robot, robust, variant_names)
         if motion is not None and not chosen["nominal"]:
-            def variant_dyn(desc):
+            def variant_dyn(desc, dyn_model=model):  # bound now: --optimize reuses the name `model`
                 return build_dynamics(desc, inertia=inertia, payload=load, compensation=not no_compensation,
-                                      model=model, friction=not no_friction)
+                                      model=dyn_model, friction=not no_friction)
 
             def run_variant(vdyn, vmotion):
                 return simulate(vdyn, start, end, via, None, step, energy_model, vel_percent, tool,
@@ -275,10 +275,18 @@ def command(start_text, end_text, via_text, no_via, motion_name, cdis_mm, durati
 
             model = motion if motion is not None else PolynomialMotion(sim.duration_s)
             spec = MoveSpec(vel_percent, acc_percent)
+            cases = None  # robust as `krlopt optimize` is: the via must hold on the same variants
+            if motion is not None and not chosen["nominal"]:
+                from ..motion.variants import motion_variants
+                from ..optimize.executed import ModelCase
+
+                cases = [ModelCase(v.name, dyn, motion) if v.desc is dyn.desc else
+                         ModelCase(v.name, variant_dyn(v.desc), ControllerMotion.from_description(v.desc))
+                         for v in motion_variants(dyn.desc, chosen["variants"])]
             res = optimize_move(dyn, model, start, end, spec, step=step,
                                 energy_model=energy_model, time_tolerance=time_tolerance,
                                 slack_s=slack_s, limits=not no_limits,
-                                max_deviation_mm=max_deviation_mm, tool=tool, adjust=adjust)
+                                max_deviation_mm=max_deviation_mm, tool=tool, adjust=adjust, cases=cases)
             written = spec.rewritten(res.via_deg, end, res.via_vel_percent, res.via_acc_percent)
             optimized = simulate_motion(dyn, model, start, written, step, energy_model, tool)
             summary["optimization"] = opt = res.to_dict()
