@@ -50,9 +50,11 @@ def test_the_via_program_range_contains_the_measured_time(runs):
     original, via = runs
     extra = [v["duration_power_timed_s"] - o["duration_power_timed_s"]
              for v, o in zip(via["variants"], original["variants"], strict=True)]
-    assert min(extra) <= MEASURED_VIA_EXTRA_S <= max(extra), extra
+    # the max is wrist_capped's +0.200 s (planning_accelerations is no member of the set any more):
+    # allow one 4 ms sample of the power timing, as tests/motion/test_variants.py does
+    assert min(extra) < MEASURED_VIA_EXTRA_S <= max(extra) + 0.004, extra
     lo, hi = via["duration_power_timed_range_s"]
-    assert lo <= MEASURED_ORIGINAL_S + MEASURED_VIA_EXTRA_S <= hi
+    assert lo <= MEASURED_ORIGINAL_S + MEASURED_VIA_EXTRA_S <= hi + 0.004
 
 
 def test_acc_beside_vel_slows_every_variant(runs):

@@ -87,6 +87,10 @@ def test_vias_whose_saving_is_an_artefact_or_too_small_are_not_written(corpus_ru
     assert set(lines) <= set(moves), sorted(moves)
     for line in lines:
         move = moves[line]
+        if move["status"] == "skipped":  # since #24 defect 5 (08e43f2) SetVel()'s computed speed is
+            # not known, so these moves are not simulated at all (krlopt.toml [[speed]] would say it)
+            assert move["reason"].startswith("speed not known: after CALL SetVel()"), move
+            continue
         assert move["status"] == "unchanged", move
         assert "the original path is kept" in move["reason"], move
         assert move["saving_j"] == 0 and move["energy_optimized_j"] == move["energy_initial_j"]
@@ -99,4 +103,5 @@ def test_vias_whose_saving_is_an_artefact_or_too_small_are_not_written(corpus_ru
     matcher = difflib.SequenceMatcher(a=old, b=new, autojunk=False)
     inserted_before = {i1 + 1 for tag, i1, _, _, _ in matcher.get_opcodes() if tag == "insert"}
     assert not inserted_before & set(lines), sorted(inserted_before & set(lines))
-    assert any(m["status"] == "optimized" for m in moves.values())  # the file's other moves still are
+    if any(m["status"] != "skipped" for m in moves.values()):  # the speed known: the others still are
+        assert any(m["status"] == "optimized" for m in moves.values())

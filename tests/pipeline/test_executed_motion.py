@@ -24,8 +24,10 @@ THESIS = SAMPLES / "kleben_seitenwand"
 
 def _run(tmp_path, *extra):
     out = tmp_path / "out"
+    # --nominal: these are the README's first-wave figures, re-run here on the nominal model alone
     result = CliRunner().invoke(cli, ["optimize", str(THESIS), "-o", str(out), "--format", "json",
-                                      "--jobs", "1", "--no-progress", *extra], catch_exceptions=False)
+                                      "--jobs", "1", "--no-progress", "--nominal", *extra],
+                                catch_exceptions=False)
     assert result.exit_code == 0, result.output
     (move,) = json.loads(result.stdout)["moves"]
     return out, move
@@ -80,7 +82,7 @@ def test_report_columns_carry_the_times(default_and_slack, tmp_path):
     (_, move), _ = default_and_slack
     report = tmp_path / "r.csv"
     result = CliRunner().invoke(cli, ["optimize", str(THESIS), "--dry-run", "--report", str(report),
-                                      "--no-progress", "--jobs", "1"])
+                                      "--no-progress", "--jobs", "1", "--nominal"])  # as the fixture
     assert result.exit_code == 0, result.output
     assert "t change [s]" in result.output and f"{move['time_change_s']:+.3f}" in result.output
     header, row = report.read_text(encoding="utf-8-sig").splitlines()[:2]
@@ -93,7 +95,7 @@ def test_review_shows_time_change_and_tradeoff(default_and_slack, tmp_path):
     (out, move), _ = default_and_slack
     page = tmp_path / "review.html"
     result = CliRunner().invoke(cli, ["review", str(THESIS), str(out), "-o", str(page),
-                                      "--tradeoff", "0,0.1"])
+                                      "--tradeoff", "0,0.1", "--nominal"])  # the fixture's choice
     assert result.exit_code == 0, result.output
     html = page.read_text(encoding="utf-8")
     assert f"{move['time_change_s']:+.3f} s" in html

@@ -33,7 +33,8 @@ def _move(*extra) -> dict:
 
 
 def test_a_larger_time_budget_never_saves_less():
-    moves = [_move("--slack", str(s)) for s in SLACKS]
+    # --nominal: the budget is the nominal original's (robust: each variant's own, docs/robust.md)
+    moves = [_move("--slack", str(s), "--nominal") for s in SLACKS]
     savings = [m["saving_j"] if m["status"] == "optimized" else 0.0 for m in moves]
     assert all(m["status"] == "optimized" for m in moves), [m["reason"] for m in moves]
     assert all(b >= a - 1e-6 for a, b in zip(savings, savings[1:], strict=False)), savings

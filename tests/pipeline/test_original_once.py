@@ -22,7 +22,8 @@ def test_the_original_runs_once_on_the_fine_grid(tmp_path, monkeypatch):
 
     monkeypatch.setattr(ControllerMotion, "run", counting)
     args = ["optimize", str(SAMPLES / "kleben_seitenwand"), "-o", str(tmp_path / "out"), "--format", "json",
-            "--jobs", "1", "--no-progress", "--max-deviation", "400"]
+            "--jobs", "1", "--no-progress", "--max-deviation", "400",
+            "--nominal"]  # one model: the robust run evaluates the original once per variant
     result = CliRunner().invoke(cli, args, catch_exceptions=False)
     assert result.exit_code == 0, result.output
     (move,) = json.loads(result.stdout)["moves"]

@@ -35,7 +35,9 @@ def jerk_tree(root: Path) -> Path:
 def optimised(tmp_path_factory):
     root = tmp_path_factory.mktemp("jerk")
     tree, out = jerk_tree(root), root / "out"
-    batch = run_batch([tree], out, Settings(), n_jobs=1, progress=False)
+    # nominal on both sides (here and the review below): with A2's jerk at 2000 the robust set finds
+    # no via within every variant's own budget ("unchanged"), so there would be no figures to compare
+    batch = run_batch([tree], out, Settings(nominal=True), n_jobs=1, progress=False)
     (move,) = [m for m in batch.moves if m.status == "optimized"]
     return tree, out, move
 
@@ -44,7 +46,7 @@ def test_review_shows_optimizes_figures_for_a_backup_with_its_own_jerk(optimised
     tree, out, opt = optimised
     # the backup's jerk changes the move's figures (a default robot gives 2558.1 -> 2105.2 J)
     assert opt.robot.startswith("kr210-r2700-2 (backup:")
-    data = collect_review(tree, out, Settings(), tradeoff=())
+    data = collect_review(tree, out, Settings(nominal=True), tradeoff=())
     (move,) = data.moves
     assert move.energy_before_j == pytest.approx(opt.energy_initial_j, abs=0.05)
     assert move.energy_after_j == pytest.approx(opt.energy_optimized_j, abs=0.05)

@@ -57,20 +57,26 @@ def test_long_names_wrap_inside_the_summary_table(palettieren):
     assert html.index('<table id="moves">') == start + len('<div class="wide">\n')
 
 
+SETTINGS = Settings(nominal=True, slack_s=0.2)  # the all_ptp_out fixture's choice
+
+
 @pytest.fixture(scope="module")
 def all_ptp_out(tmp_path_factory):
     out = tmp_path_factory.mktemp("allptp") / "out"
-    assert CliRunner().invoke(cli, ["optimize", str(SAMPLES / "palettieren"), "-o", str(out),
-                                    "--all-ptp", "--no-progress", "--jobs", "1"]).exit_code == 0
+    # --nominal --slack 0.2 (and SETTINGS below): four optimized moves in both programs; the
+    # default (robust, no slack) leaves one, Umsetzen's, and one program gives workers nothing to split
+    args = ["optimize", str(SAMPLES / "palettieren"), "-o", str(out), "--all-ptp", "--no-progress",
+            "--jobs", "1", "--nominal", "--slack", "0.2"]
+    assert CliRunner().invoke(cli, args).exit_code == 0
     return out
 
 
 def test_worker_processes_give_the_same_page_figures(all_ptp_out):
     from krlopt.report.review import collect_review
 
-    one = collect_review(SAMPLES / "palettieren", all_ptp_out, Settings(), tradeoff=(), n_jobs=1)
-    two = collect_review(SAMPLES / "palettieren", all_ptp_out, Settings(), tradeoff=(), n_jobs=2)
-    assert len(one.moves) == len(two.moves) >= 2
+    one = collect_review(SAMPLES / "palettieren", all_ptp_out, SETTINGS, tradeoff=(), n_jobs=1)
+    two = collect_review(SAMPLES / "palettieren", all_ptp_out, SETTINGS, tradeoff=(), n_jobs=2)
+    assert len(one.moves) == len(two.moves) >= 2 and len({m.program for m in one.moves}) == 2
     for a, b in zip(one.moves, two.moves, strict=True):
         assert (a.line, a.energy_before_j, a.energy_after_j, a.duration_after_s, a.caveats) == \
             (b.line, b.energy_before_j, b.energy_after_j, b.duration_after_s, b.caveats)
@@ -99,7 +105,7 @@ def test_collect_review_ticks_a_bar_per_move(all_ptp_out, monkeypatch):
             self.ticks += n
 
     monkeypatch.setattr(execute, "progress_bar", Bar)
-    data = collect_review(SAMPLES / "palettieren", out, Settings(), tradeoff=(), progress=True)
+    data = collect_review(SAMPLES / "palettieren", out, SETTINGS, tradeoff=(), progress=True)
     moves = [b for b in bars if b.unit == "move"]
     assert len(moves) == 1 and moves[0].enabled
     assert moves[0].total == moves[0].ticks == len(data.moves) >= 1

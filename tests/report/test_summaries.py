@@ -47,9 +47,10 @@ def test_summary_gives_both_shares_and_the_files_changed(palettieren):
 
 
 def test_summary_line_labels_the_shares(tmp_path):
-    text = optimize(SAMPLES / "palettieren", "-o", tmp_path / "out")
+    text = optimize(SAMPLES / "palettieren", "-o", tmp_path / "out", "--nominal")  # the nominal figures
     last = text.strip().splitlines()[-1]
-    assert re.search(r"99\.7 % of the optimized moves' energy", last), last
+    # 99.8 % (137.4 of 137.7 J) since the recalibrated default model; docs/review.md still quotes 99.7 %
+    assert re.search(r"99\.8 % of the optimized moves' energy", last), last
     assert re.search(r"1\.8 % of all 4 simulated moves' energy", last), last
     assert "1 file(s) changed" in last and "in 2 file(s)" not in last
 
