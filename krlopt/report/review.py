@@ -474,14 +474,16 @@ def _at_input_line(record: MoveResult, lines: dict[int, int]) -> MoveResult:
 
 
 def is_krlopt_report(path: Path) -> bool:
-    """Whether ``path`` is a report krlopt wrote (``--report``: its CSV header), not a program."""
+    """Whether ``path`` is a report krlopt wrote (``--report``: its CSV header, or the per-backup
+    summary beside it, ``<stem>.summary.csv``), not a program."""
     from ..results import REPORT_COLUMNS
+    from .potential import SUMMARY_COLUMNS
 
     if path.suffix.lower() != ".csv" or not path.is_file():
         return False
     with open(path, "rb") as fh:
         head = fh.read(4096).decode("utf-8-sig", errors="replace").splitlines()
-    return bool(head) and head[0].strip().split(",") == REPORT_COLUMNS
+    return bool(head) and head[0].strip().split(",") in (REPORT_COLUMNS, SUMMARY_COLUMNS)
 
 
 @dataclass
@@ -609,7 +611,7 @@ def collect_review(orig: Path | str, out: Path | str, settings, tradeoff=DEFAULT
                                                    "robot": settings.robot or "the backup's (default "
                                                                               "kr210-r2700-2)"})
     if reports:
-        data.meta["not reviewed"] = ", ".join(reports) + " (krlopt's report, not a program)"
+        data.meta["not reviewed"] = ", ".join(f"{r} (krlopt's report, not a program)" for r in reports)
     cell = run_cell(settings.cell, (str(out),))  # --cell and the backup's KUKA workspaces
     if cell is not None:
         count = len(cell.workspaces) + len(cell.axis_workspaces)

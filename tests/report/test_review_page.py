@@ -46,6 +46,8 @@ def test_a_report_in_the_output_folder_is_not_a_change(palettieren):
     unrecognised = html[html.index('id="unrecognised"'):html.index('id="failed"')]
     assert "report.csv" not in unrecognised and "None." in unrecognised
     assert "report.csv (krlopt&#39;s report, not a program)" in html
+    # and the per-backup summary beside it (it was listed as changed without a via point)
+    assert "report.summary.csv (krlopt&#39;s report, not a program)" in html
     assert "in 2 changed file(s)" in result.output  # the program's .src and .dat
 
 
