@@ -3,9 +3,10 @@
     python benchmarks/bench_robust.py [repeats]
 
 The thesis move on the controller's motion, 2 % budget, dc-bus energy: the nominal search (the
-default variant alone), robust over the six variants docs/robust.md names, and robust over every
-member of the description's variant set (the default), and over every stored variant. Each figure is the median over ``repeats`` runs of this
-process' CPU time (the figure to read on a shared machine), with the motions run per move.
+default variant alone), robust over the old seven-variant list, robust over every member of the
+description's variant set (the default) and over every stored variant. Each figure is the
+median over ``repeats`` runs of this process' CPU time (the figure to read on a shared
+machine), with the motions run per move.
 Goal (#25): a robust optimised move <= 300 ms median on a 2-core machine.
 """
 
@@ -32,7 +33,9 @@ def _cases(names):
 
 
 def main(repeats: int = 3) -> None:
-    for label, names in (("nominal", ()), ("robust, 7 variants", NAMES), ("robust, the set (default)", None), ("robust, every stored variant", "all")):
+    runs = (("nominal", ()), ("robust, 7 variants", NAMES), ("robust, the set (default)", None),
+            ("robust, every stored variant", "all"))
+    for label, names in runs:
         cases = _cases(names)
         times, res = [], None
         for _ in range(repeats):

@@ -563,8 +563,8 @@ def _at_input_line(record: MoveResult, lines: dict[int, int]) -> MoveResult:
 
 
 def is_krlopt_report(path: Path) -> bool:
-    """Whether ``path`` is a report krlopt wrote (``--report``, or the potential summary beside
-    it: their CSV headers), not a program."""
+    """Whether ``path`` is a report krlopt wrote (``--report``: its CSV header, or the per-backup
+    summary beside it, ``<stem>.summary.csv``), not a program."""
     from ..results import REPORT_COLUMNS
     from .potential import SUMMARY_COLUMNS
 
@@ -730,9 +730,7 @@ def collect_review(orig: Path | str, out: Path | str, settings, tradeoff=DEFAULT
         "every member of the robot's set" if settings.variants is None else
         "default, " + ", ".join(n for n in settings.variants if n != "default"))
     if reports:
-        what = (" (krlopt's reports, not programs)" if len(reports) > 1
-                else " (krlopt's report, not a program)")
-        data.meta["not reviewed"] = ", ".join(reports) + what
+        data.meta["not reviewed"] = ", ".join(f"{r} (krlopt's report, not a program)" for r in reports)
     cell = run_cell(settings.cell, (str(out),))  # --cell and the backup's KUKA workspaces
     if cell is not None:
         count = len(cell.workspaces) + len(cell.axis_workspaces)
