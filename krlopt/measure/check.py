@@ -36,6 +36,7 @@ class Measured:
     energy_j: float | None
     runs: int
     matched_by: str
+    samples: tuple[int, int] | None = None  # the first run's first and last sample in the recording
 
 
 @dataclass
@@ -161,8 +162,21 @@ def measured(measurement: Measurement, module: str, lines: list[set[int]], start
     durations = [moves[j].end_s - moves[i].start_s for i, j in runs]
     has_energy = bool(measurement.torque_axes)
     energies = [sum(moves[k].energy_j[ENERGY_MODEL] for k in range(i, j + 1)) for i, j in runs]
+    first, last = moves[runs[0][0]].first, moves[runs[0][1]].last
     return Measured(float(np.mean(durations)), float(np.mean(energies)) if has_energy else None,
-                    len(runs), how)
+                    len(runs), how, (int(first), int(last)))
+
+
+PATH_TOLERANCE_DEG = 5.0  # a recorded rewritten move farther than this from OUT's path ran another via
+
+
+def path_deviation_deg(measurement: Measurement, samples: tuple[int, int], forecast_q_deg) -> float:
+    """How far the recorded run leaves the forecast path in joint space, time-free: the largest,
+    over the forecast's samples, of the smallest max-abs axis distance to any recorded sample."""
+    recorded = np.degrees(measurement.signals.q_rad[samples[0]:samples[1] + 1])
+    path = np.asarray(forecast_q_deg)[:: max(1, len(forecast_q_deg) // 200)]
+    distance = np.abs(path[:, None, :] - recorded[None, :, :]).max(axis=2)
+    return float(distance.min(axis=1).max())
 
 
 def via_moves(orig: Path, out: Path):
@@ -249,10 +263,19 @@ def check(before: Measurement, after: Measurement, orig: Path, out: Path, *, rob
                                   written_before.end, pose_tolerance)
         checked.after = measured(after, module, [motion_lines(via.motion), motion_lines(move_out)],
                                  written_after.start, written_after.end, pose_tolerance)
+        other_via = None
+        if checked.after is not None and checked.after.samples is not None:
+            off = path_deviation_deg(after, checked.after.samples, fa.q)
+            if off > PATH_TOLERANCE_DEG:
+                checked.after = None
+                other_via = (f"the after recording leaves OUT's path by up to {off:.1f} deg (more than "
+                             f"{PATH_TOLERANCE_DEG:g}): it ran another via point than {checked.via_point}")
         flag = move_orig.flag.options if move_orig.flag is not None else {}
         slack = float(flag.get("slack", slack_s))
         missing = [name for name, m in (("before", checked.before), ("after", checked.after)) if m is None]
-        if missing:
+        if other_via:
+            checked.reason = other_via
+        elif missing:
             checked.reason = f"not found in the {' and '.join(missing)} recording (by line or by pose)"
         else:
             budget = max(time_tolerance * checked.before.duration_s, slack)

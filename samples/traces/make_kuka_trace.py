@@ -102,11 +102,13 @@ def torques(t, q, seed):
 
 
 def optimized_via():
-    """The via point and the lines optimize writes for the thesis cell (into a temp folder)."""
+    """The via point and the lines ``optimize --nominal`` writes for the thesis cell (into a temp
+    folder): the single-model via that rides the wrist's speed limit, which this stand-in robot
+    makes cost takt (check: revert)."""
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "out"
         subprocess.run([sys.executable, "-m", "krlopt", "optimize", str(CELL), "-o", str(out),
-                        "--no-progress", "--jobs", "1"], check=True, capture_output=True)
+                        "--no-progress", "--jobs", "1", "--nominal"], check=True, capture_output=True)
         program = parse_program(out / "KlebenSeitenwand.src")
     via = next(m for m in program.motions if (m.target or "").upper().startswith("XVIAJUSTOPTUP"))
     move = program.motions[program.motions.index(via) + 1]

@@ -123,7 +123,8 @@ def test_the_thesis_cell_pair_by_fold_header_lines(tmp_path):
     kuka = SAMPLES / "traces" / "kuka"
     cell = SAMPLES / "kleben_seitenwand"
     out = tmp_path / "out"
-    assert _run("optimize", cell, "-o", out, "--no-progress", "--jobs", "1").exit_code == 0
+    # the pair recorded the nominal via (samples/traces/make_kuka_trace.py): OUT must hold that one
+    assert _run("optimize", cell, "-o", out, "--no-progress", "--jobs", "1", "--nominal").exit_code == 0
     for name, lines in (("thesis_before", {"78": "72"}), ("thesis_after", {"76": "71", "85": "79"})):
         for path in kuka.glob(name + "_*"):
             data = path.read_bytes()
@@ -164,3 +165,20 @@ def test_the_forecast_carries_its_range_over_the_controller_variants(tmp_path):
     assert high == pytest.approx(0.42, abs=0.01) and len(robust["variants"]) == 8
     assert nominal["forecast_change_range_s"] is None
     assert nominal["forecast_change_s"] == pytest.approx(robust["forecast_change_s"])
+
+
+def test_a_recording_of_another_via_point_is_not_compared(tmp_path):
+    """samples/traces/kuka's AFTER recording ran the nominal via (--nominal); OUT optimised by the
+    robust default holds another via on the same lines (A4 -34 against -69 deg): matched by line
+    alone it was compared and judged, now it is named as a recording of another via point."""
+    cell, traces = SAMPLES / "kleben_seitenwand", SAMPLES / "traces" / "kuka"
+    runner = CliRunner()
+    for name, extra in (("robust", []), ("nominal", ["--nominal"])):
+        assert runner.invoke(cli, ["optimize", str(cell), "-o", str(tmp_path / name), "--no-progress",
+                                   *extra]).exit_code == 0
+    args = ["check", str(traces / "thesis_before"), str(traces / "thesis_after"), "--orig", str(cell),
+            "--format", "json", "--nominal"]
+    other = json.loads(runner.invoke(cli, [*args, "--out", str(tmp_path / "robust")]).stdout)["moves"][0]
+    same = json.loads(runner.invoke(cli, [*args, "--out", str(tmp_path / "nominal")]).stdout)["moves"][0]
+    assert other["verdict"] == "not recorded" and "another via point" in other["reason"]
+    assert same["verdict"] == "revert" and same["after"] is not None
