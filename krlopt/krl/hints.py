@@ -412,7 +412,8 @@ def apply_move_facts(program: Program, hints: Hints | None) -> None:
                 own = {k: v for k, v in flag.options.items() if k not in flag.sources} if flag else {}
                 options = {**dict(fact.options), **own}
                 sources = {k: where for k in dict(fact.options) if k not in own}
-                motion.flag = Flag(options, flag.span if flag is not None else motion.statement, sources,
+                motion.flag = Flag(options, flag.span if flag is not None else motion.statement,
+                                   error=flag.error if flag is not None else None, sources=sources,
                                    written=flag is not None and flag.written)
 
 

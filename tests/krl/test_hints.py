@@ -241,21 +241,24 @@ def test_review_takes_the_facts_of_the_optimised_input(tmp_path):
     facts = '[[start]]\nroutine = "prog"\npoint = "XP3"\n'
     root = _prog_backup(tmp_path / "b", facts + '\n[[move]]\nfile = "prog.src"\nline = 2\n')
     out = tmp_path / "out"
+    # --nominal: this tests which facts the review takes; the robust default finds no via here
     done = CliRunner().invoke(cli, ["optimize", str(root), "-o", str(out), "--no-progress", "--jobs", "1",
-                                    "--format", "json"])
+                                    "--format", "json", "--nominal"])
     assert done.exit_code == 0, done.output
     assert [m["status"] for m in json.loads(done.output)["moves"] if m["line"] == 2] == ["optimized"]
     page = tmp_path / "review.html"
     # OUT holds the copied krlopt.toml whose [[move]] line 2 is now the via: the review takes ORIG's
     # file without its [[move]] entries
-    result = CliRunner().invoke(cli, ["review", str(root), str(out), "-o", str(page), "--tradeoff", ""])
+    result = CliRunner().invoke(cli, ["review", str(root), str(out), "-o", str(page), "--tradeoff", "",
+                                      "--nominal"])
     assert result.exit_code == 0, result.output
     assert "1 via point(s)" in result.output
     (root / "krlopt.toml").unlink()
     (out / "krlopt.toml").unlink()
     (tmp_path / "facts.toml").write_text(facts)
-    result = CliRunner().invoke(cli, ["review", str(root), str(out), "-o", str(page), "--tradeoff", ""])
+    result = CliRunner().invoke(cli, ["review", str(root), str(out), "-o", str(page), "--tradeoff", "",
+                                      "--nominal"])
     assert "0 via point(s)" in result.output  # without the facts the via's start is not known
     result = CliRunner().invoke(cli, ["review", str(root), str(out), "-o", str(page), "--tradeoff", "",
-                                      "--hints", str(tmp_path / "facts.toml")])
+                                      "--nominal", "--hints", str(tmp_path / "facts.toml")])
     assert result.exit_code == 0 and "1 via point(s)" in result.output, result.output
