@@ -105,3 +105,24 @@ def test_vias_whose_saving_is_an_artefact_or_too_small_are_not_written(corpus_ru
     assert not inserted_before & set(lines), sorted(inserted_before & set(lines))
     if any(m["status"] != "skipped" for m in moves.values()):  # the speed known: the others still are
         assert any(m["status"] == "optimized" for m in moves.values())
+
+
+def test_with_the_speed_given_the_artefact_vias_are_still_not_written(corpus_dir, tmp_path):
+    """The same four ChangeStation moves with the two facts that let them be simulated (SetVel's
+    speed, SetBaseTool does not move): the optimiser runs, finds a via whose dc-bus saving the
+    grid does not see, and keeps the original path (#24 defect 1 on the real file, not skipped)."""
+    hints = tmp_path / "krlopt.toml"
+    hints.write_text('[[speed]]\nroutine = "SetVel"\nvel_percent = 100\n\n'
+                     '[[call]]\nname = "SetBaseTool"\nmoves = false\n', encoding="utf-8")
+    backup = next(corpus_dir.rglob(NOT_WORTH_WRITING[0])).parent
+    result = CliRunner().invoke(cli, ["optimize", str(backup), "-o", str(tmp_path / "out"), "--all-ptp",
+                                      "--nominal", "--dry-run", "--format", "json", "--no-progress",
+                                      "--jobs", "1", "--hints", str(hints)])
+    assert result.exit_code == 0, result.output
+    moves = {m["line"]: m for m in json.loads(result.stdout)["moves"]
+             if m["file"].endswith(NOT_WORTH_WRITING[0])}
+    for line in NOT_WORTH_WRITING[1]:
+        move = moves[line]
+        assert move["status"] == "unchanged", move
+        assert move["reason"].startswith("model artefact:") and "the original path is kept" in move["reason"]
+        assert move["saving_j"] == 0 and move["energy_optimized_j"] == move["energy_initial_j"]
