@@ -63,6 +63,22 @@ def test_optimize_reports_via_and_saving():
     assert opt["speed_margin_min_deg_s"] >= 0 and opt["optimizer"]["iterations"] > 0
 
 
+def test_optimize_writes_its_via_with_the_given_cdis():
+    """--cdis reaches the optimiser: the optimised via, simulated again through --via with the same
+    --cdis, costs the energy --optimize reports; with another APO_DIST it costs another (the via
+    was optimised for a 500 mm blend whatever --cdis said)."""
+    common = ("--format", "json", "--nominal")
+    res = run("--optimize", "--cdis", "300", *common)
+    assert res.exit_code == 0, res.output
+    opt = json.loads(res.stdout)["optimization"]
+    assert opt["status"] == "optimized"
+    via = "{" + ",".join(f"A{i} {opt['via'][f'a{i}']!r}" for i in range(1, 7)) + "}"
+    again = {c: json.loads(run("--via", via, "--cdis", c, *common).stdout)["energy_j"]
+             for c in ("300", "500")}
+    assert again["300"] == pytest.approx(opt["energy_optimized_j"], rel=1e-6)
+    assert again["500"] != pytest.approx(opt["energy_optimized_j"], rel=1e-4)
+
+
 def test_table_and_plot(tmp_path):
     png = tmp_path / "move.png"
     res = run("--duration", "1.2", "--plot", str(png))

@@ -210,7 +210,8 @@ def _table(summary: dict) -> str:
               help="Motion model: the controller's executed motion (default) or the thesis' "
                    "polynomial (implied by --model thesis2023 and --duration; --optimize keeps the motion).")
 @click.option("--cdis", "cdis_mm", type=click.FloatRange(0, min_open=True), default=500.0, show_default=True,
-              callback=finite, help="Controller motion: the via's APO_DIST [mm] with #CDIS.")
+              callback=finite, help="Controller motion: the via's APO_DIST [mm] with #CDIS (with "
+                   "--optimize: the one the optimised via is written and simulated with).")
 @click.option("--end-blend", "end_blend_text", default=None, metavar="C_PTP|C_DIS|C_VEL[=VALUE]",
               help="Controller motion: the end is approximated into the next motion (C_PTP % of "
                    "$APO_DIS_PTP, C_DIS mm, C_VEL %; default value 50, 500, 100); its duration then runs "
@@ -330,7 +331,8 @@ def command(start_text, end_text, via_text, no_via, motion_name, cdis_mm, end_bl
             from ..optimize.move import optimize_move
 
             model = motion if motion is not None else PolynomialMotion(sim.duration_s)
-            spec = MoveSpec(vel_percent, acc_percent, end_approx, next_motion=next_motion)
+            spec = MoveSpec(vel_percent, acc_percent, end_approx, via_approx=Approximation("cdis", cdis_mm),
+                            next_motion=next_motion)  # the via blends as --cdis says, as --via runs it
             cases = None  # robust as `krlopt optimize` is: the via must hold on the same variants
             if motion is not None and not chosen["nominal"]:
                 from ..optimize.cases import variant_cases
