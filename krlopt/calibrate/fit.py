@@ -91,8 +91,8 @@ class CalibrationResult:
     fitted: list = field(default_factory=list, repr=False)  # (recording, window, run, model run, shift)
     cases: list = field(default_factory=list, repr=False)  # the fitted cases and their time shifts
     shifts: list = field(default_factory=list, repr=False)
-    # constants the recordings do not identify: (name, [motion] key, axis or None, the value
-    # written (the conservative end), the other end of what fits alike)
+    # constants the recordings bound from below only: (name, [motion] key, axis or None, the value
+    # written (the description's, clipped to the bound), the other end of what fits alike, the bound)
     open_constants: list = field(default_factory=list)
 
     @property
@@ -386,14 +386,15 @@ def calibrate(recordings_and_runs, desc, forms=FORMS, blends=None) -> Calibratio
     share, open_constants = float(x[0]), []
     if np.isfinite(sigma[0]):
         constants.append(Constant("acc_torque_share", share, float(sigma[0]), ""))
-    else:  # one-sided: written at its bound (the slow end), every larger share fits alike
+    else:  # one-sided: every share above the bound fits alike; written: the base's, clipped to it
         bound, note = _share_bound(prob, x)
-        share = bound if bound is not None else share
+        share, note = one_sided(prob.base.acc_torque_share, bound, share, note, "{:.4g}")
         x = x.copy()
         x[0] = share
         par = prob.params(x)
         constants.append(Constant("acc_torque_share", share, float(sigma[0]), "", note))
-        open_constants.append(("acc_torque_share", "acc_torque_share", None, share, 1.0))
+        open_constants.append(("acc_torque_share", "acc_torque_share", None, share, 1.0,
+                               share if bound is None else bound))
     # caps: per axis; where the data cannot see one (it never limits the path), the value written
     # is the least it must be: the largest acceleration that axis used in the fit
     used = np.zeros(6)
@@ -420,13 +421,15 @@ def calibrate(recordings_and_runs, desc, forms=FORMS, blends=None) -> Calibratio
         if np.isfinite(sig) and sig < 1.0:  # seen: within a factor e
             constants.append(Constant(f"acceleration_cap_deg_s2[A{i + 1}]", float(caps[i]),
                                       float(caps[i] * sig), "deg/s^2"))
-        else:
-            caps[i] = max(used[i], CAP_BOUNDS[0])
+        else:  # not seen: at least what the axis used; written: the description's prior, clipped to it
+            bound = max(float(used[i]), CAP_BOUNDS[0])
+            caps[i], note = one_sided(cap_prior(desc, prob.base, i), bound, bound,
+                                      f"not seen: it never limited a recorded motion; at least {bound:.1f}, "
+                                      "the largest acceleration the axis used (a lower bound)", "{:.1f}")
             open_constants.append((f"acceleration_cap_deg_s2[A{i + 1}]", "acceleration_cap_deg_s2", i,
-                                   float(caps[i]), float("inf")))
+                                   float(caps[i]), float("inf"), bound))
             constants.append(Constant(f"acceleration_cap_deg_s2[A{i + 1}]", float(caps[i]), None, "deg/s^2",
-                                      "not seen: it never limited a recorded motion; written as the "
-                                      "largest acceleration the axis used (a lower bound)"))
+                                      note))
     constants.append(Constant("setpoint_filter_s", float(x[1 + nc]), float(sigma[1 + nc]), "s"))
     at = {name: n for n, name in enumerate(prob.names)}
     if "setpoint_filter_lag_s" in at:
@@ -474,6 +477,33 @@ def calibrate(recordings_and_runs, desc, forms=FORMS, blends=None) -> Calibratio
                              open_constants)
 
 
+def one_sided(prior, bound, fallback, note, form) -> tuple[float, str]:
+    """The value written for a constant the recordings bound from below only: the description's
+    own value (its prior) clipped to the bound, the forecast's best estimate where the data
+    cannot tell (the bound itself is biased: the truth lies above it by however much the constant
+    missed limiting a recorded run). (value, note with what was written and why.) ``bound`` None:
+    the data bounds it nowhere; the prior, else ``fallback``."""
+    if bound is None:
+        value = float(prior) if prior is not None and np.isfinite(prior) else float(fallback)
+        return value, note + f"; written {form.format(value)}, the description's value"
+    if prior is not None and np.isfinite(prior) and prior > bound:
+        return float(prior), note + (f"; written {form.format(prior)}, the description's value (inside "
+                                     "what fits alike); the variants bound_... and open_... run both ends")
+    below = "none" if prior is None else form.format(prior)
+    return float(bound), note + (f"; written at that bound (the description's value {below} lies below "
+                                 "it), the variant open_... runs the other end")
+
+
+def cap_prior(desc, base, axis) -> float | None:
+    """The description's own estimate of an axis' acceleration cap: its [motion] cap where it has
+    one, else its [planning] acceleration (the documented estimate of what the axis reaches, and
+    the wrist_capped variant's cap)."""
+    if base.acceleration_cap_deg_s2 is not None and np.isfinite(base.acceleration_cap_deg_s2[axis]):
+        return float(base.acceleration_cap_deg_s2[axis])
+    plan = np.asarray(desc.planning_acceleration_deg_s2, float)
+    return float(plan[axis]) if np.isfinite(plan[axis]) and plan[axis] > 0 else None
+
+
 def _share_bound(prob, x) -> tuple[float | None, str]:
     """What the recording says of a torque share whose Jacobian column vanishes (sigma inf): the
     least share that fits as well as the fitted one (bisection on the cost), when a smaller one
@@ -489,15 +519,13 @@ def _share_bound(prob, x) -> tuple[float | None, str]:
     base, floor = cost(x[0]), 0.05
     same = base * (1 + 1e-4) + 1e-9
     if cost(floor) <= same:
-        return None, ("not seen: no recorded run is limited by A1-A3 at any share (the value is where the "
-                      "search stopped)")
+        return None, "not seen: no recorded run is limited by A1-A3 at any share"
     lo, hi = floor, float(x[0])
     for _ in range(12):  # 0.95 / 2^12: below 0.001
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if cost(mid) > same else (lo, mid)
     return hi, (f"at least {hi:.3f}: below it a main axis leads a recorded run too slowly; every larger "
-                "share fits alike (no recorded run is limited by A1-A3); written at that bound (the slow "
-                "end), the variant open_acc_torque_share runs 1.0")
+                "share fits alike (no recorded run is limited by A1-A3)")
 
 
 def run_misfit(par, case, shift) -> tuple[float, float]:

@@ -7,10 +7,12 @@ max(0.03 s, 2 %) of the recording, beyond the calibrated model's own duration re
 position residual is at most twice the calibrated model's plus 0.05 deg. The calibrated model
 itself is the new ``default``.
 
-A constant the recordings do not identify (a share bounded from one side, a cap never reached) is
-written at its conservative end; a variant ``open_<constant>`` carries its other end (the share
-1.0, the cap none), so the robust optimisation spans what the recordings leave open. It is judged
-like the base's variants (it fits the recordings alike by construction; the check says so).
+A constant the recordings bound from below only (a share no recorded run is limited by, a cap
+never reached) is written as the description's own value clipped to that bound; a variant
+``open_<constant>`` carries its other end (the share 1.0, the cap none) and, where the value
+written lies above the bound, ``bound_<constant>`` the bound, so the robust optimisation spans what
+the recordings leave open. They are judged like the base's variants (they fit the recordings
+alike by construction; the check says so).
 """
 
 from __future__ import annotations
@@ -70,17 +72,24 @@ def _verdict(name, par, result, own) -> tuple[bool, dict]:
 
 
 def open_variants(cal, result) -> list[dict]:
-    """One ``[[motion.variant]]`` per constant the recordings leave open, at its other end."""
+    """The ``[[motion.variant]]`` entries of the constants the recordings bound from one side only:
+    ``open_<constant>`` at the other end of what fits them alike, and ``bound_<constant>`` at the
+    bound where the value written (the description's) lies above it."""
     motion = cal.raw["motion"]
     out = []
-    for name, key, axis, written, other in result.open_constants:
-        if axis is None:
-            value = float(other)
-        else:
-            value = [float(v) for v in motion[key]]
-            value[axis] = float(other)
+    for name, key, axis, written, other, bound in result.open_constants:
         label = name.replace("acceleration_cap_deg_s2[", "cap_").replace("]", "")
-        out.append({"name": f"open_{label}", "source": f"krlopt calibrate: {name} is not identified by "
-                    f"the recordings (written {written:g}, the conservative end); this variant runs "
-                    f"{other:g}, the other end of what fits them alike", key: value})
+        ends = [("open", other, "the other end of what fits them alike")]
+        if bound < written * (1 - 1e-9):
+            ends.insert(0, ("bound", bound, "the bound, the slow end of what fits them alike"))
+        for prefix, end, what in ends:
+            if axis is None:
+                value = float(end)
+            else:
+                value = [float(v) for v in motion[key]]
+                value[axis] = float(end)
+            out.append({"name": f"{prefix}_{label}", "source": f"krlopt calibrate: {name} is not "
+                        f"identified by the recordings (at least {bound:g}, written {written:g}, the "
+                        f"description's value clipped to that bound); this variant runs {end:g}, {what}",
+                        key: value})
     return out

@@ -58,22 +58,44 @@ def test_the_second_robot_is_found_where_its_recording_shows_it(second_robot, se
 
 
 def test_eight_unseen_via_programs_hold_on_the_second_robot(second_robot, second_overlay):
-    """The done-when on this robot: each program whose forecast the recording determines (the
-    overlay's variants, the calibrated model and one per open constant, agree on it within 2 ms
-    and 0.5 %) holds on the description as written; on the others (here WRIST -> HOME, led by the
-    A6 cap the recording never reaches) the robot lies within the variants' range."""
+    """The done-when on this robot, on the description as written: all eight hold. Seven rest on
+    constants the recording shows; WRIST -> HOME is led by the A6 cap the recording never reaches
+    (at least 379, the robot's 430). Written at that bound it was +0.039 s (a miss); written as the
+    description's own estimate clipped to the bound ([planning] 400) it is +0.024 s. On every
+    program the robot also lies within the range of the overlay's variant set."""
     from tools.synthetic_robot import Move
 
     overlay, _ = second_overlay
-    determined = 0
     rows = errors(second_robot, overlay, via_programs())
-    for (name, dt, allowed, de), (a, b, via) in zip(rows, via_programs(), strict=True):
+    bad = [r for r in rows if abs(r[1]) > r[2] or abs(r[3]) > 0.05]
+    assert not bad, "\n".join(f"{n}: dt {dt:+.3f} s (allowed {a:.3f}), dE {100 * de:+.1f} %"
+                              for n, dt, a, de in rows)
+    for (name, _, allowed, _), (a, b, via) in zip(rows, via_programs(), strict=True):
         t_robot, e_robot = second_robot.program(POSES[a], [Move(via, blend=("cdis", 500.0)), Move(POSES[b])])
         times, energies = zip(*predictions_over_the_variants(overlay, POSES[a], via, POSES[b]).values(),
                               strict=True)
-        if max(times) - min(times) <= 0.002 and max(energies) / min(energies) - 1 <= 0.005:
-            determined += 1
-            assert abs(dt) <= allowed and abs(de) <= 0.05, (name, dt, de)
         assert min(times) - allowed <= t_robot <= max(times) + allowed, name
         assert 0.95 * min(energies) <= e_robot <= 1.05 * max(energies), name
-    assert determined >= 6
+
+
+def test_an_unseen_cap_is_written_as_the_descriptions_estimate_clipped_to_its_bound(second_overlay):
+    """A6 never limits a recorded run: the recording says only "at least" (the largest acceleration
+    A6 used). The value written is the base description's own estimate of A6 ([planning] 400 deg/s^2:
+    it has no [motion] cap), clipped to that bound; both ends of what fits alike stay in the
+    variant set (bound_cap_A6 at the bound, open_cap_A6 without a cap), so the robust optimisation
+    acts on the whole range."""
+    import tomllib
+
+    from krlopt.robot.description import load_robot
+
+    overlay, doc = second_overlay
+    a6 = next(c for c in doc["constants"] if c["name"] == "acceleration_cap_deg_s2[A6]")
+    bound = float(a6["note"].split("at least ")[1].split(",")[0])
+    assert bound < load_robot("kr210-r2700-2").planning_acceleration_deg_s2[5] == 400.0
+    assert a6["sigma"] is None and a6["value"] == pytest.approx(400.0)
+    assert doc["motion"]["acceleration_cap_deg_s2"][5] == pytest.approx(400.0)
+    kept = {v["name"] for v in doc["variants"] if v["verdict"] == "kept"}
+    assert {"bound_cap_A6", "open_cap_A6"} <= kept
+    variants = {v["name"]: v for v in tomllib.loads(overlay.read_text(encoding="utf-8"))["motion"]["variant"]}
+    assert variants["bound_cap_A6"]["acceleration_cap_deg_s2"][5] == pytest.approx(bound, abs=0.05)
+    assert variants["open_cap_A6"]["acceleration_cap_deg_s2"][5] == float("inf")
