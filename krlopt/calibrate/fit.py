@@ -45,6 +45,7 @@ CAP_AXES = (3, 4, 5)
 # moves (a moving average of T and jerk ramps of T shape a profile alike), so it is kept
 FIT_JERK = False
 FULL_NFEV, SHORT_NFEV = 60, 12  # evaluations: the first and the best structure / the others
+CLOSE = 1.5  # structures whose short search ends within this factor of the best cost are refined
 # a superposed blend is fitted and written with the physical rule that the controller never
 # commands an axis beyond its speed limit (the next motion starts later where the sum would)
 
@@ -249,7 +250,12 @@ class _Problem:
         x0 += shifts
         lo += [max(s - 0.4, 0.0) for s in shifts]
         hi += [s + 0.4 for s in shifts]
-        return np.array(x0), (np.array(lo), np.array(hi))
+        self.bounds = (np.array(lo), np.array(hi))
+        return np.array(x0), self.bounds
+
+    def start_bounds(self):
+        """(None, the bounds of the last :meth:`start`)."""
+        return None, self.bounds
 
 
 def _uncertainty(res) -> np.ndarray:
@@ -300,6 +306,7 @@ def fit_motion(cases, desc, forms=FORMS, blends=None):
         return prob, res
 
     prob, res = fit(first_form, first_blend, FULL_NFEV)
+    res = _other_leaders(prob, res, found, costs)
     start = (prob, res.x)
     for blend in blends:
         if blend != first_blend:
@@ -309,11 +316,37 @@ def fit_motion(cases, desc, forms=FORMS, blends=None):
     for form in forms:
         if form != first_form:
             fit(form, prob.blend, SHORT_NFEV)
-    _, n, prob, res, bounds = min(found, key=lambda f: (f[0], f[1]))
-    if n != 0:
-        res = _solve(prob, res.x, bounds, FULL_NFEV)
-        costs[f"{prob.form}/{prob.blend}"] = float(2.0 * res.cost)
+    # a short search does not tell apart choices that close: each is refined, the best kept
+    least = min(f[0] for f in found)
+    for k, (cost, n, prob, res, bounds) in enumerate(found):
+        if n != 0 and cost <= CLOSE * least:
+            res = _solve(prob, res.x, bounds, FULL_NFEV)
+            costs[f"{prob.form}/{prob.blend}"] = float(2.0 * res.cost)
+            found[k] = (res.cost, n, prob, res, bounds)
+    _, _, prob, res, _ = min(found, key=lambda f: (f[0], f[1]))
     return prob, res, costs
+
+
+def _other_leaders(prob, res, found, costs):
+    """The first fit again from its optimum with the other axis group leading: the share at its top
+    (no main axis limits a run) and the wrist caps at theirs (no wrist axis does). A recording can
+    let a main axis at some share and a wrist axis at some cap give a run nearly the same path
+    acceleration (the synchronous profile scales every axis alike), and the trust region keeps
+    whichever leads at its start; the lower cost is kept. The first entry of ``found`` is replaced."""
+    x0, bounds = prob.start_bounds()
+    best = res
+    nc = len(CAP_AXES)
+    for top in ([0], list(range(1, 1 + nc))):
+        x = res.x.copy()
+        x[top] = bounds[1][top]
+        alt = _solve(prob, x, bounds, FULL_NFEV)
+        if alt.cost < best.cost * (1 - 1e-6):
+            best = alt
+    if best is not res:
+        cost, n, p, _, b = found[0]
+        found[0] = (best.cost, n, p, best, b)
+        costs[f"{prob.form}/{prob.blend}"] = float(2.0 * best.cost)
+    return best
 
 
 def _transfer(prev, x_prev, prob, x0):
@@ -416,16 +449,21 @@ def calibrate(recordings_and_runs, desc, forms=FORMS, blends=None) -> Calibratio
             float(np.sqrt(np.mean(spd ** 2))), float(c.measured_s), m.duration_s - float(shift)))
     nc = len(CAP_AXES)
     caps = np.asarray(par.acceleration_cap_deg_s2, float).copy()
+    seen = {i: float(caps[i]) for n, i in enumerate(CAP_AXES)
+            if np.isfinite(sigma[1 + n]) and sigma[1 + n] < 1.0}
     for n, i in enumerate(CAP_AXES):
-        sig = sigma[1 + n]
-        if np.isfinite(sig) and sig < 1.0:  # seen: within a factor e
+        if i in seen:  # within a factor e
             constants.append(Constant(f"acceleration_cap_deg_s2[A{i + 1}]", float(caps[i]),
-                                      float(caps[i] * sig), "deg/s^2"))
-        else:  # not seen: at least what the axis used; written: the description's prior, clipped to it
+                                      float(caps[i] * sigma[1 + n]), "deg/s^2"))
+        else:  # not seen: at least what the axis used; written: the description's estimate, clipped to it
             bound = max(float(used[i]), CAP_BOUNDS[0])
-            caps[i], note = one_sided(cap_prior(desc, prob.base, i), bound, bound,
+            caps[i], note = one_sided(cap_prior(desc, prob.base, i, seen), bound, bound,
                                       f"not seen: it never limited a recorded motion; at least {bound:.1f}, "
-                                      "the largest acceleration the axis used (a lower bound)", "{:.1f}")
+                                      "the largest acceleration the axis used (a lower bound)", "{:.1f}",
+                                      "the description's estimate (its [motion] cap, else its [planning] "
+                                      "acceleration) scaled as the seen caps of A4-A6 compare with theirs"
+                                      if seen else "the description's estimate (its [motion] cap, else its "
+                                      "[planning] acceleration)")
             open_constants.append((f"acceleration_cap_deg_s2[A{i + 1}]", "acceleration_cap_deg_s2", i,
                                    float(caps[i]), float("inf"), bound))
             constants.append(Constant(f"acceleration_cap_deg_s2[A{i + 1}]", float(caps[i]), None, "deg/s^2",
@@ -477,31 +515,48 @@ def calibrate(recordings_and_runs, desc, forms=FORMS, blends=None) -> Calibratio
                              open_constants)
 
 
-def one_sided(prior, bound, fallback, note, form) -> tuple[float, str]:
+def one_sided(prior, bound, fallback, note, form, what="the description's value") -> tuple[float, str]:
     """The value written for a constant the recordings bound from below only: the description's
-    own value (its prior) clipped to the bound, the forecast's best estimate where the data
-    cannot tell (the bound itself is biased: the truth lies above it by however much the constant
-    missed limiting a recorded run). (value, note with what was written and why.) ``bound`` None:
-    the data bounds it nowhere; the prior, else ``fallback``."""
+    own estimate (its prior, ``what`` says which) clipped to the bound, the forecast's best
+    estimate where the data cannot tell (the bound itself is biased: the truth lies above it by
+    however much the constant missed limiting a recorded run). (value, note with what was written
+    and why.) ``bound`` None: the data bounds it nowhere; the prior, else ``fallback``."""
     if bound is None:
         value = float(prior) if prior is not None and np.isfinite(prior) else float(fallback)
-        return value, note + f"; written {form.format(value)}, the description's value"
+        return value, note + f"; written {form.format(value)}, {what}"
     if prior is not None and np.isfinite(prior) and prior > bound:
-        return float(prior), note + (f"; written {form.format(prior)}, the description's value (inside "
-                                     "what fits alike); the variants bound_... and open_... run both ends")
+        return float(prior), note + (f"; written {form.format(prior)}, {what} (inside what fits alike); "
+                                     "the variants bound_... and open_... run both ends")
     below = "none" if prior is None else form.format(prior)
-    return float(bound), note + (f"; written at that bound (the description's value {below} lies below "
-                                 "it), the variant open_... runs the other end")
+    return float(bound), note + (f"; written at that bound ({what}, {below}, lies below it), the variant "
+                                 "open_... runs the other end")
 
 
-def cap_prior(desc, base, axis) -> float | None:
+def cap_prior(desc, base, axis, seen=None) -> float | None:
     """The description's own estimate of an axis' acceleration cap: its [motion] cap where it has
     one, else its [planning] acceleration (the documented estimate of what the axis reaches, and
-    the wrist_capped variant's cap)."""
-    if base.acceleration_cap_deg_s2 is not None and np.isfinite(base.acceleration_cap_deg_s2[axis]):
-        return float(base.acceleration_cap_deg_s2[axis])
-    plan = np.asarray(desc.planning_acceleration_deg_s2, float)
-    return float(plan[axis]) if np.isfinite(plan[axis]) and plan[axis] > 0 else None
+    the wrist_capped variant's cap). ``seen`` {axis: fitted cap} of the same axis group: the
+    estimate is scaled by how the seen caps compare with their own estimates (the geometric mean
+    of the ratios: one scale per axis group, as the torque share is one per group)."""
+
+    def estimate(i):
+        if base.acceleration_cap_deg_s2 is not None and np.isfinite(base.acceleration_cap_deg_s2[i]):
+            return float(base.acceleration_cap_deg_s2[i])
+        plan = float(np.asarray(desc.planning_acceleration_deg_s2, float)[i])
+        return plan if np.isfinite(plan) and plan > 0 else None
+
+    own = estimate(axis)
+    ratios = [np.log(v / estimate(i)) for i, v in (seen or {}).items() if estimate(i) is not None]
+    if own is None or not ratios:
+        return own
+    return float(own * np.exp(np.mean(ratios)))
+
+
+def robust_cost(r) -> float:
+    """The least-squares objective of the fit (:data:`LOSS` soft-L1 at :data:`LOSS_SCALE_DEG`),
+    as ``least_squares`` reports it times 2."""
+    z = (np.asarray(r, float) / LOSS_SCALE_DEG) ** 2
+    return float(LOSS_SCALE_DEG ** 2 * np.sum(2.0 * (np.sqrt(1.0 + z) - 1.0)))
 
 
 def _share_bound(prob, x) -> tuple[float | None, str]:
@@ -510,11 +565,11 @@ def _share_bound(prob, x) -> tuple[float | None, str]:
     fits worse (a main axis would lead a recorded run too slowly); every larger one fits alike.
     (that bound or None, the note)."""
 
-    def cost(k):
-        y = x.copy()
+    def cost(k):  # the fit's own (robust) objective: a plain sum of squares is not flat above the
+        y = x.copy()  # bound where a run's duration residual dominates it
         y[0] = k
         with np.errstate(all="ignore"):
-            return float(np.sum(prob.residuals(y) ** 2))
+            return robust_cost(prob.residuals(y))
 
     base, floor = cost(x[0]), 0.05
     same = base * (1 + 1e-4) + 1e-9

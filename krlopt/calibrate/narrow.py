@@ -8,7 +8,7 @@ position residual is at most twice the calibrated model's plus 0.05 deg. The cal
 itself is the new ``default``.
 
 A constant the recordings bound from below only (a share no recorded run is limited by, a cap
-never reached) is written as the description's own value clipped to that bound; a variant
+never reached) is written as the description's own estimate clipped to that bound; a variant
 ``open_<constant>`` carries its other end (the share 1.0, the cap none) and, where the value
 written lies above the bound, ``bound_<constant>`` the bound, so the robust optimisation spans what
 the recordings leave open. They are judged like the base's variants (they fit the recordings
@@ -90,6 +90,6 @@ def open_variants(cal, result) -> list[dict]:
                 value[axis] = float(end)
             out.append({"name": f"{prefix}_{label}", "source": f"krlopt calibrate: {name} is not "
                         f"identified by the recordings (at least {bound:g}, written {written:g}, the "
-                        f"description's value clipped to that bound); this variant runs {end:g}, {what}",
+                        f"description's estimate clipped to that bound); this variant runs {end:g}, {what}",
                         key: value})
     return out

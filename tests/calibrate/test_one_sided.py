@@ -42,3 +42,15 @@ def test_a_caps_estimate_is_the_motion_cap_else_the_planning_acceleration():
     assert cap_prior(desc, par, 5) == pytest.approx(desc.planning_acceleration_deg_s2[5])
     capped = dataclasses.replace(par, acceleration_cap_deg_s2=np.array([np.inf] * 5 + [480.0]))
     assert cap_prior(desc, capped, 5) == 480.0
+
+
+def test_an_unseen_caps_estimate_scales_as_the_seen_caps_of_its_group_compare_with_theirs():
+    from krlopt.calibrate.fit import cap_prior
+    from krlopt.motion.controller import motion_parameters
+    from krlopt.robot.description import load_robot
+
+    desc = load_robot("kr210-r2700-2")  # [planning] A4-A6: 260, 260, 400
+    par = motion_parameters(desc)
+    # seen 1.44 x and 1.0 x their estimates: the geometric mean 1.2
+    assert cap_prior(desc, par, 5, {3: 260.0 * 1.44, 4: 260.0}) == pytest.approx(480.0)
+    assert cap_prior(desc, par, 5, {}) == pytest.approx(400.0)  # none seen: the estimate itself

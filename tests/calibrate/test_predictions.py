@@ -116,12 +116,14 @@ def with_the_robots_open_constants(robot, overlay, tmp_path):
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason=(
-    "#22 done-when NOT met by the default model alone, for the two constants the recording cannot "
-    "identify, each written at its conservative end (figures in docs/calibration.md): the main axes' "
-    "torque share, bounded from below only (written at the bound 0.522; the robot's 0.56): START->HOME "
-    "+0.035 s / -5.2 %, HOME->START -9.7 %, P1->START +0.031 s; the A6 cap, never reached (written at "
-    "the lower bound 442; the robot's 520): WRIST->HOME +0.055 s. The variant set that spans both holds "
-    "all eight (test_the_variant_set_krlopt_acts_on_spans_the_robot_on_all_eight)"))
+    "#22 done-when NOT met by the description as written, for the two constants the recording "
+    "bounds from below only (figures in docs/calibration.md): the main axes' share, at least 0.522 "
+    "(the robot's 0.56; the base's 0.4246 lies below, so the bound is written): START->HOME +0.035 s "
+    "/ -5.2 %, HOME->START -9.6 %, P1->START +0.030 s / -3.1 % (allowed 0.0297 s); the A6 cap, never "
+    "reached, at least 442 (the robot's 520), written as the description's estimate scaled by the "
+    "seen A4/A5 caps, 484: WRIST->HOME +0.031 s (allowed 0.030 s). 4 of 8 hold. On the second and "
+    "third robots: 8 and 3 of 8 (test_second_robot, test_third_robot). The variant set spans the "
+    "robot on all eight (test_the_variant_set_krlopt_acts_on_spans_the_robot_on_all_eight)"))
 def test_eight_unseen_via_programs_hold_on_the_robot(robot, full_overlay):
     overlay, _ = full_overlay
     rows = errors(robot, overlay, via_programs())
@@ -150,18 +152,19 @@ def predictions_over_the_variants(overlay, start, via, end):
 
 def test_the_variant_set_krlopt_acts_on_spans_the_robot_on_all_eight(robot, quick_overlay):
     """What krlopt acts on where the recording leaves a constant open: the robust optimisation
-    over the overlay's variant set, the calibrated model plus one variant per open constant at its
-    other end (open_acc_torque_share: 1.0; open_cap_A6: no cap). On each of the eight programs the
+    over the overlay's variant set, the calibrated model plus the ends of what the recording leaves
+    open (open_acc_torque_share: 1.0; bound_cap_A6: the A6 cap's bound, below the estimate written;
+    open_cap_A6: no cap). On each of the eight programs the
     robot's duration and energy lie within that set's range, widened by the done-when's tolerance."""
     from tools.synthetic_robot import Move
 
     overlay, doc = quick_overlay
     kept = {v["name"] for v in doc["variants"] if v["verdict"] == "kept"}
-    assert kept == {"open_acc_torque_share", "open_cap_A6"}
+    assert kept == {"open_acc_torque_share", "bound_cap_A6", "open_cap_A6"}
     for a, b, via in via_programs():
         t_robot, e_robot = robot.program(POSES[a], [Move(via, blend=("cdis", 500.0)), Move(POSES[b])])
         runs = predictions_over_the_variants(overlay, POSES[a], via, POSES[b])
-        assert list(runs)[0] == "default" and len(runs) == 3
+        assert list(runs)[0] == "default" and len(runs) == 4
         times, energies = zip(*runs.values(), strict=True)
         allowed = max(0.03, 0.02 * t_robot)
         assert min(times) - allowed <= t_robot <= max(times) + allowed, (a, b, runs, t_robot)
@@ -215,8 +218,9 @@ def test_the_thesis_cell_optimised_with_the_calibration_saves_on_the_robot(robot
 
 def test_the_main_axes_share_is_reported_as_the_one_sided_bound_it_is(robot, quick_overlay):
     """No recorded run is limited by A1-A3, but HOME->START nearly is: the recording bounds the share
-    from below only (sigma inf), says so with the bound, and writes the share AT it (the slow end),
-    the variant open_acc_torque_share at 1.0. The bound matters: the two ends of what fits the
+    from below only (sigma inf), says so with the bound, and writes the share AT it (the base's
+    0.4246 lies below it: the description's value clipped to the bound), the variant
+    open_acc_torque_share at 1.0. The bound matters: the two ends of what fits the
     recording alike forecast the arm-led START->HOME on either side of the robot, each off by more
     than the done-when's tolerance (docs/calibration.md)."""
     import re

@@ -61,8 +61,9 @@ def test_eight_unseen_via_programs_hold_on_the_second_robot(second_robot, second
     """The done-when on this robot, on the description as written: all eight hold. Seven rest on
     constants the recording shows; WRIST -> HOME is led by the A6 cap the recording never reaches
     (at least 379, the robot's 430). Written at that bound it was +0.039 s (a miss); written as the
-    description's own estimate clipped to the bound ([planning] 400) it is +0.024 s. On every
-    program the robot also lies within the range of the overlay's variant set."""
+    description's own estimate clipped to the bound ([planning] 400, scaled as the seen A4 and A5
+    compare with theirs: 425) it is +0.008 s. On every program the robot also lies within the
+    range of the overlay's variant set."""
     from tools.synthetic_robot import Move
 
     overlay, _ = second_overlay
@@ -80,20 +81,26 @@ def test_eight_unseen_via_programs_hold_on_the_second_robot(second_robot, second
 
 def test_an_unseen_cap_is_written_as_the_descriptions_estimate_clipped_to_its_bound(second_overlay):
     """A6 never limits a recorded run: the recording says only "at least" (the largest acceleration
-    A6 used). The value written is the base description's own estimate of A6 ([planning] 400 deg/s^2:
-    it has no [motion] cap), clipped to that bound; both ends of what fits alike stay in the
-    variant set (bound_cap_A6 at the bound, open_cap_A6 without a cap), so the robust optimisation
-    acts on the whole range."""
+    A6 used). The value written is the base description's own estimate of A6 (it has no [motion]
+    cap: its [planning] 400 deg/s^2), scaled as the seen caps of the group (A4, A5) compare with
+    their own estimates (260 each; the geometric mean of the ratios), clipped to that bound. Both
+    ends of what fits alike stay in the variant set (bound_cap_A6 at the bound, open_cap_A6 without
+    a cap), so the robust optimisation acts on the whole range."""
     import tomllib
 
     from krlopt.robot.description import load_robot
 
     overlay, doc = second_overlay
-    a6 = next(c for c in doc["constants"] if c["name"] == "acceleration_cap_deg_s2[A6]")
+    by_name = {c["name"]: c for c in doc["constants"]}
+    a6 = by_name["acceleration_cap_deg_s2[A6]"]
     bound = float(a6["note"].split("at least ")[1].split(",")[0])
-    assert bound < load_robot("kr210-r2700-2").planning_acceleration_deg_s2[5] == 400.0
-    assert a6["sigma"] is None and a6["value"] == pytest.approx(400.0)
-    assert doc["motion"]["acceleration_cap_deg_s2"][5] == pytest.approx(400.0)
+    plan = load_robot("kr210-r2700-2").planning_acceleration_deg_s2
+    assert list(plan[3:]) == [260.0, 260.0, 400.0]
+    scale = (by_name["acceleration_cap_deg_s2[A4]"]["value"] / 260.0
+             * by_name["acceleration_cap_deg_s2[A5]"]["value"] / 260.0) ** 0.5
+    assert bound < 400.0 * scale
+    assert a6["sigma"] is None and a6["value"] == pytest.approx(400.0 * scale, rel=1e-6)
+    assert doc["motion"]["acceleration_cap_deg_s2"][5] == pytest.approx(400.0 * scale, abs=0.01)
     kept = {v["name"] for v in doc["variants"] if v["verdict"] == "kept"}
     assert {"bound_cap_A6", "open_cap_A6"} <= kept
     variants = {v["name"]: v for v in tomllib.loads(overlay.read_text(encoding="utf-8"))["motion"]["variant"]}
