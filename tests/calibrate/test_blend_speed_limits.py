@@ -1,6 +1,8 @@
 """[motion] blend_within_speed_limits: a superposed blend never commands an axis beyond its speed
 limit (the next motion starts later where the summed speeds would exceed it). The figures are
-physics (the axis speed limits of the description) and the synthetic robot's own durations."""
+physics (the axis speed limits of the description) and the synthetic robot's own durations. The
+sample's calibration fits the quintic blend since the third wave; the rule is the superposition's,
+so the runs here set ``blend = "superpose"`` on it (stop 21's sample overlay was a superposition)."""
 
 from __future__ import annotations
 
@@ -23,8 +25,8 @@ def _run(within: bool, program):
     from krlopt.robot.description import load_robot
     from krlopt.robot.dynamics import build_dynamics
 
-    desc = load_robot(OVERLAY)
-    par = dataclasses.replace(motion_parameters(desc), blend_within_speed_limits=within)
+    desc = load_robot(OVERLAY)  # the sample's calibration, its blend (the quintic) set to the superposition
+    par = dataclasses.replace(motion_parameters(desc), blend="superpose", blend_within_speed_limits=within)
     a, b, via = program
     segments = [PtpSegment(via, approx=Approximation("cdis", 500.0)), PtpSegment(POSES[b])]
     return ControllerMotion(par).run(build_dynamics(desc), POSES[a], segments), desc
