@@ -8,8 +8,11 @@ recorded ones sample by sample, the model shifted in time by one offset per run 
 does not say when the controller started; the offsets are fitted too and not reported as
 constants). ``scipy.optimize.least_squares`` (trust region, bounds) minimises the sum of squares;
 the structural choices the trace can tell apart (the filter's form, and the blend where a run
-blends) are fitted each and the best is kept. Uncertainties are one standard deviation from the
-Jacobian at the solution, cov = s^2 (J^T J)^-1 with s^2 the residual variance.
+blends) are fitted each and the best is kept; so is which axis group leads (the first fit is
+repeated with each group out of the lead). Uncertainties are one standard deviation from the
+Jacobian at the solution, cov = s^2 (J^T J)^-1 with s^2 the residual variance. A constant the
+recordings bound from below only is written as the description's own estimate clipped to that
+bound (:func:`one_sided`), both ends going into the variant set (:mod:`.narrow`).
 
 Joint friction (Coulomb and viscous per axis) is fitted separately and linearly where torques
 were recorded: measured torque minus the rigid-body model's (RNEA on the recorded angles, speeds
