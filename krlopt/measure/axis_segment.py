@@ -1,9 +1,25 @@
-"""Moves of a recording found by axis motion (not by power), or by its motion events.
+"""Moves of a recording found by axis motion (not by power), or by its motion events, and how
+every recorded move is timed, whatever the format (KUKA.Trace, CSV, RSI log): :func:`window_move`.
 
-A move runs from the last sample where every axis is still at its rest position to the first
-sample where every axis has arrived at the next one (within ``eps``, a position tolerance set
-by the recording's noise). Times are interpolated and the smooth start and end extrapolated
-(:func:`onset`), so a 12 ms recording times a move to a few ms.
+**What a recorded move's duration is** (the quantity the forecast predicts: the controller
+model's ``duration_s``, from the start of the motion to standstill at its target,
+:mod:`krlopt.motion.timing`):
+
+- its **start** is where the axes leave their rest position: the deviation from rest
+  extrapolated back to zero (:func:`onset`), the forecast's t = 0 (the setpoint leaves rest; a
+  causal setpoint filter moves the axes from that instant on, however slowly);
+- its **end** is **standstill**: the last time an axis is farther than the standstill
+  tolerance from the rest position it arrives at (:func:`standstill`). The tolerance is the
+  model's own (``[motion] standstill_tolerance_deg`` of the robot description, 0.01 deg),
+  raised to the recording's position noise where that is larger. A motion whose setpoint
+  filter settles exponentially (a lag) never arrives exactly, so "to standstill" only has a
+  meaning with a tolerance; an extrapolated exact arrival depended on the noise and the fit
+  window by tens of ms. The positions are smoothed first (zero-phase, quadratic over
+  ``SMOOTH_S``) so that the noise does not delay the last crossing; the crossing is
+  interpolated between samples, on a 4 ms and on a 12 ms time base alike.
+
+Where the move blends into the next motion (motion info, below) it ends where the drive takes
+up the next motion instead, as the forecast's blended end lasts until the next motion starts.
 
 - :func:`segment_by_motion`: rests are where every axis is slower than ``rest_speed_deg_s``;
   a run of motion between two rests is a move (runs shorter than ``min_duration_s`` dropped).
@@ -18,13 +34,17 @@ by the recording's noise). Times are interpolated and the smooth start and end e
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
+from scipy.signal import savgol_filter
 
 EPS_MIN_DEG = 0.002  # position tolerance: at least this [deg] ...
 EPS_MAX_DEG = 0.05  # ... at most this, and 5x the recording's noise in between
-REST_SAMPLES = 5  # the rest position: the median of this many samples at a window's end
+REST_SAMPLES = 5  # the rest position: the median of at least this many samples at a window's end ...
+REST_S = 0.1  # ... and of the last (first) this many seconds of it, where the window is long enough
+STANDSTILL_DEG = 0.01  # the controller model's default [motion] standstill_tolerance_deg
+SMOOTH_S = 0.08  # the standstill test's zero-phase smoothing window (quadratic, Savitzky-Golay)
 
 
 @dataclass(frozen=True)
@@ -77,12 +97,19 @@ POWER_LAW_SHARE = 0.02  # the share of a move's travel its start is extrapolated
 
 
 FIT_POWERS = np.arange(1.5, 8.01, 0.25)
+# An approach that fits a power above P_SETTLE best (of powers up to 12) settles rather than
+# arrives: a jerk-limited stop arrives like p = 3, behind a moving average 4-5; a lag's exponential
+# approach fits the largest powers tried (11-12 on the synthetic robot's recordings)
+SETTLE_POWERS = np.arange(1.5, 12.01, 0.25)
+P_SETTLE = 8.0
+SETTLE_WINDOW = 16  # ... fitted from eps to this many eps (the last part of the approach, where a lag shows)
 
 
-def _fitted_onset(t: np.ndarray, dev: np.ndarray, low: float, high: float) -> float | None:
-    """t0 of d = c (t - t0)^p fitted by least squares to the samples from the first above ``low``
-    to the first above ``high`` (each power of 1.5..8 tried: d^(1/p) is then a line in t,
-    whose zero is t0; the power with the smallest residual in d wins); None: too few samples."""
+def _fitted_power_law(t: np.ndarray, dev: np.ndarray, low: float, high: float,
+                      powers: np.ndarray = FIT_POWERS) -> tuple[float, float] | None:
+    """(t0, p) of d = c (t - t0)^p fitted by least squares to the samples from the first above
+    ``low`` to the first above ``high`` (each of ``powers`` tried, 1.5..8: d^(1/p) is then a line
+    in t, whose zero is t0; the power with the smallest residual in d wins); None: too few samples."""
     above_low = np.flatnonzero(dev > low)
     above_high = np.flatnonzero(dev > high)
     if not above_low.size or not above_high.size:
@@ -92,7 +119,7 @@ def _fitted_onset(t: np.ndarray, dev: np.ndarray, low: float, high: float) -> fl
         return None
     tt, dd = t[a:b + 1], dev[a:b + 1]
     best = None
-    for p in FIT_POWERS:
+    for p in powers:
         slope, intercept = np.polyfit(tt, dd ** (1.0 / p), 1)
         if not slope > 0:
             continue
@@ -100,8 +127,19 @@ def _fitted_onset(t: np.ndarray, dev: np.ndarray, low: float, high: float) -> fl
         model = np.clip(slope * (tt - t0), 0, None) ** p
         residual = float(np.sum((model - dd) ** 2))
         if best is None or residual < best[0]:
-            best = (residual, float(t0))
-    return None if best is None else best[1]
+            best = (residual, float(t0), float(p))
+    return None if best is None else best[1:]
+
+
+def _fitted_onset(t: np.ndarray, dev: np.ndarray, low: float, high: float) -> float | None:
+    """t0 of :func:`_fitted_power_law`."""
+    fit = _fitted_power_law(t, dev, low, high)
+    return None if fit is None else fit[0]
+
+
+def _fit_window(dev: np.ndarray, eps: float) -> float:
+    """The top of the power-law fit window: min(64 eps, 2 % of the travel), at least 16 eps."""
+    return max(16 * eps, min(64 * eps, POWER_LAW_SHARE * float(dev.max())))
 
 
 def onset(t: np.ndarray, dev: np.ndarray, eps: float) -> float | None:
@@ -123,8 +161,7 @@ def onset(t: np.ndarray, dev: np.ndarray, eps: float) -> float | None:
     first = _first_crossing(t, dev, eps)
     if first is None:
         return None
-    high = max(16 * eps, min(64 * eps, POWER_LAW_SHARE * float(dev.max())))
-    fitted = _fitted_onset(t, dev, eps, high)
+    fitted = _fitted_onset(t, dev, eps, _fit_window(dev, eps))
     step = float(t[1] - t[0]) if len(t) > 1 else 0.0
     if fitted is not None and float(t[0]) - step <= fitted <= first:
         return max(fitted, float(t[0]))
@@ -147,24 +184,81 @@ def onset(t: np.ndarray, dev: np.ndarray, eps: float) -> float | None:
     return max(float(t0), float(t[0])) if lowest <= t0 <= first else first
 
 
+def rest_samples(n_window: int, dt: float) -> int:
+    """How many samples at a window's end give its rest position (their median)."""
+    return max(1, min(max(REST_SAMPLES, int(round(REST_S / dt))), n_window // 4))
+
+
+def _smoothed(q_deg: np.ndarray, dt: float) -> np.ndarray:
+    """``q_deg`` smoothed zero-phase (quadratic Savitzky-Golay over ``SMOOTH_S``), where long enough."""
+    width = int(round(SMOOTH_S / dt)) | 1
+    if width < 5 or len(q_deg) <= width:
+        return q_deg
+    return savgol_filter(q_deg, width, 2, axis=0)
+
+
+def standstill_tolerance(q_deg: np.ndarray, standstill_deg: float = STANDSTILL_DEG) -> float:
+    """The standstill tolerance [deg] for a recording: ``standstill_deg``, or its noise where larger."""
+    return max(float(standstill_deg), noise_deg(q_deg))
+
+
+def settles(t: np.ndarray, dev: np.ndarray, eps: float) -> bool:
+    """Whether an approach (``dev``, the deviation from the rest it arrives at, over ``t``) settles
+    rather than arrives: no power law of a finite arrival fits its last per cent (the best power
+    is above ``P_SETTLE``), as behind a lag filter, whose approach is exponential."""
+    fit = _fitted_power_law(-t[::-1], dev[::-1], eps, SETTLE_WINDOW * eps, SETTLE_POWERS)
+    return fit is not None and fit[1] >= P_SETTLE
+
+
+def _tolerance_crossing(t: np.ndarray, dev: np.ndarray, tolerance: float) -> float | None:
+    """The last time (interpolated) ``dev`` is above ``tolerance``; None: never."""
+    out = np.flatnonzero(dev > tolerance)
+    if not out.size:
+        return None
+    k = int(out[-1])
+    if k + 1 >= len(t):
+        return float(t[k])
+    share = (dev[k] - tolerance) / (dev[k] - dev[k + 1]) if dev[k] > dev[k + 1] else 0.0
+    return float(t[k] + share * (t[k + 1] - t[k]))
+
+
+def standstill(t: np.ndarray, part: np.ndarray, eps: float, tolerance: float,
+               after_s: float | None = None) -> float | None:
+    """When the axes of a window ``part`` (at rest at its end) come to standstill there (the
+    module's definition): the arrival extrapolated along the approach (:func:`onset`, backwards)
+    where it arrives, else the last time an axis of the smoothed positions is farther than
+    ``tolerance`` from its rest (``after_s``: not before this); None where no axis ever was."""
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else 1.0
+    rest = np.median(part[-max(1, min(REST_SAMPLES, len(part) // 4)):], axis=0)
+    dev = np.abs(part - rest).max(axis=1)
+    if settles(t, dev, eps):
+        rest = np.median(part[-rest_samples(len(part), dt):], axis=0)  # a settled rest: more samples
+        end = _tolerance_crossing(t, np.abs(_smoothed(part, dt) - rest).max(axis=1), tolerance)
+    else:
+        back = onset(-t[::-1], dev[::-1], eps)
+        end = None if back is None else -back
+    return end if end is None or after_s is None else max(end, after_s)
+
+
 def window_move(t: np.ndarray, q_deg: np.ndarray, lo: int, hi: int, eps: float,
-                event: int | None = None) -> AxisMove:
-    """The move inside samples ``lo`` .. ``hi - 1``, at rest at ``q[lo]`` before and ``q[hi-1]`` after."""
+                event: int | None = None, standstill_deg: float = STANDSTILL_DEG) -> AxisMove:
+    """The move inside samples ``lo`` .. ``hi - 1``, at rest at ``q[lo]`` before and ``q[hi-1]``
+    after: from its onset to its standstill (the module's definition, above)."""
     part, times = q_deg[lo:hi], t[lo:hi]
-    n = max(1, min(REST_SAMPLES, len(part) // 4))
-    before, after = np.median(part[:n], axis=0), np.median(part[-n:], axis=0)  # noise averaged out
+    before = np.median(part[:max(1, min(REST_SAMPLES, len(part) // 4))], axis=0)  # noise averaged out
     start = onset(times, np.abs(part - before).max(axis=1), eps)
-    end = None if start is None else onset(-times[::-1], np.abs(part - after).max(axis=1)[::-1], eps)
-    if start is None or end is None or -end < start:
+    end = None if start is None else standstill(times, part, eps, standstill_tolerance(q_deg, standstill_deg),
+                                                start)
+    if start is None or end is None or not end > start:
         return AxisMove(lo, lo, float(t[lo]), float(t[lo]), event)
-    end = -end
     first = max(lo, int(np.searchsorted(t, start, side="right")) - 1)
     last = min(hi - 1, int(np.searchsorted(t, end, side="left")))
     return AxisMove(first, last, start, end, event)
 
 
 def segment_by_motion(t: np.ndarray, q_deg: np.ndarray, qd_deg_s: np.ndarray, *,
-                      rest_speed_deg_s: float = 1.0, min_duration_s: float = 0.1) -> list[AxisMove]:
+                      rest_speed_deg_s: float = 1.0, min_duration_s: float = 0.1,
+                      standstill_deg: float = STANDSTILL_DEG) -> list[AxisMove]:
     """Moves between rests (every axis slower than ``rest_speed_deg_s``, filtered speeds)."""
     moving = np.abs(qd_deg_s).max(axis=1) >= rest_speed_deg_s
     edges = np.diff(np.concatenate([[0], moving.astype(np.int8), [0]]))
@@ -176,9 +270,27 @@ def segment_by_motion(t: np.ndarray, q_deg: np.ndarray, qd_deg_s: np.ndarray, *,
     for k, (a, b) in enumerate(runs):
         lo = 0 if k == 0 else (runs[k - 1][1] + a) // 2
         hi = len(t) if k == len(runs) - 1 else (b + runs[k + 1][0]) // 2 + 1
-        move = window_move(t, q_deg, int(lo), int(hi), eps)
+        move = window_move(t, q_deg, int(lo), int(hi), eps, standstill_deg=standstill_deg)
         if move.moved:
             moves.append(move)
+    return moves
+
+
+def timed_runs(t: np.ndarray, q_deg: np.ndarray, runs,
+               standstill_deg: float = STANDSTILL_DEG) -> list[AxisMove]:
+    """Moves found otherwise (``runs``: (K, 2) first/last sample, e.g. by power), each timed by
+    :func:`window_move` in the window reaching halfway to its neighbours; a run whose axes do
+    not move keeps its samples' times."""
+    eps = tolerance_deg(q_deg)
+    moves = []
+    for k, (a, b) in enumerate(runs):
+        lo = 0 if k == 0 else (int(runs[k - 1][1]) + int(a)) // 2
+        hi = len(t) if k == len(runs) - 1 else (int(b) + int(runs[k + 1][0])) // 2 + 1
+        move = window_move(t, q_deg, lo, hi, eps, standstill_deg=standstill_deg)
+        move = move if move.moved else AxisMove(int(a), int(b), float(t[a]), float(t[b]))
+        if moves and move.first <= moves[-1].last:  # moves meeting at a stop share no sample
+            move = replace(move, first=min(moves[-1].last + 1, move.last))
+        moves.append(move)
     return moves
 
 
@@ -191,7 +303,8 @@ def _moving(q_deg: np.ndarray, a: int, b: int, eps: float) -> bool:
     return b > a and float(np.abs(q_deg[b] - q_deg[a]).max()) > 2 * eps
 
 
-def segment_by_events(t: np.ndarray, q_deg: np.ndarray, starts_s: list[float]) -> list[AxisMove]:
+def segment_by_events(t: np.ndarray, q_deg: np.ndarray, starts_s: list[float],
+                      standstill_deg: float = STANDSTILL_DEG) -> list[AxisMove]:
     """One move per START time in ``starts_s`` (sorted): from it to the next one."""
     eps = tolerance_deg(q_deg)
     moves, windows = [], []
@@ -199,7 +312,7 @@ def segment_by_events(t: np.ndarray, q_deg: np.ndarray, starts_s: list[float]) -
         lo = int(np.clip(np.searchsorted(t, time_s), 0, len(t) - 1))
         following = starts_s[k + 1] if k + 1 < len(starts_s) else None
         hi = len(t) if following is None else int(np.clip(np.searchsorted(t, following), lo + 1, len(t)))
-        moves.append(window_move(t, q_deg, lo, hi, eps, event=k))
+        moves.append(window_move(t, q_deg, lo, hi, eps, event=k, standstill_deg=standstill_deg))
         windows.append((lo, hi))
     lag = 0.0
     for k in range(len(moves)):

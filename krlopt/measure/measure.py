@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..motion.energy import all_energies, per_axis_breakdown
-from .axis_segment import AxisMove, segment_by_events, segment_by_motion
+from .axis_segment import STANDSTILL_DEG, AxisMove, segment_by_events, segment_by_motion, timed_runs
 from .read import Trace
 from .segment import Segmentation, segment
 from .signal import DEFAULT_CUTOFF_HZ, DEFAULT_ORDER, Signals, process
@@ -171,8 +171,11 @@ def measure(
     settings: Segmentation | None = None,
     cutoff_hz: float = DEFAULT_CUTOFF_HZ,
     order: int = DEFAULT_ORDER,
+    standstill_deg: float = STANDSTILL_DEG,
 ) -> Measurement:
-    """Segment a trace into moves and give each move's energy in every energy model."""
+    """Find a table's moves by power (``settings``), time each by its axes as every recording is
+    timed (:func:`~krlopt.measure.axis_segment.window_move`: onset to standstill within
+    ``standstill_deg``), and give each move's energy over that time in every energy model."""
     settings = settings or Segmentation()
     signals = process(trace, cutoff_hz, order)
     warnings = []
@@ -181,22 +184,10 @@ def measure(
         warnings.append(f"{trace.path}: skipped {len(trace.skipped)} unreadable line(s): {shown}")
     if signals.filled:
         warnings.append(f"{trace.path}: filled {signals.filled} missing sample(s) by interpolation")
-    moves = []
-    degrees = np.degrees(signals.q_rad)
-    for number, (first, last) in enumerate(segment(signals.power, signals.dt, settings, signals.qd), start=1):
-        power = signals.power[first:last + 1]
-        moves.append(MeasuredMove(
-            number=number,
-            first=int(first),
-            last=int(last),
-            start_s=float(signals.time_s[first]),
-            end_s=float(signals.time_s[last]),
-            energy_j=all_energies(power, signals.dt),
-            energy_per_axis_j=per_axis_breakdown(power, signals.dt),
-            peak_power_w=float(power.sum(axis=1).max()),
-            start_deg=degrees[first],
-            end_deg=degrees[last],
-        ))
+    runs = segment(signals.power, signals.dt, settings, signals.qd)
+    timed = timed_runs(signals.time_s, np.degrees(signals.q_rad), runs, standstill_deg)
+    moves = [_measured_move(number, signals, m.first, m.last, m.start_s, m.end_s, None, (None, None))
+             for number, m in enumerate(timed, start=1)]
     if not moves:
         warnings.append(f"{trace.path}: no move above {settings.threshold_w:g} W summed |power|")
     return Measurement(trace.path, signals, moves, settings, warnings)
@@ -222,6 +213,7 @@ def measure_recording(
     cutoff_hz: float = DEFAULT_CUTOFF_HZ,
     order: int = DEFAULT_ORDER,
     override_pct: float | None = None,
+    standstill_deg: float = STANDSTILL_DEG,
 ) -> Measurement:
     """The moves of a KUKA.Trace recording, segmented by its motion info (one move per START
     event) where it has some, else by axis motion; never by power. ``override_pct`` [%] is
@@ -253,7 +245,8 @@ def measure_recording(
     found: list[tuple[AxisMove, MotionInfo | None]]
     if starts:
         segmented_by = "motion info"
-        found = [(m, starts[m.event]) for m in segment_by_events(t, q_deg, [e.time_s for e in starts])]
+        found = [(m, starts[m.event]) for m in segment_by_events(t, q_deg, [e.time_s for e in starts],
+                                                                 standstill_deg)]
         idle = [f"line {e.line}" if e.line is not None else f"{e.time_s:.3f} s"
                 for m, e in found if not m.moved]
         if idle:
@@ -262,7 +255,7 @@ def measure_recording(
         segmented_by = "axis motion"
         moves = segment_by_motion(t, q_deg, np.degrees(signals.qd),
                                   rest_speed_deg_s=settings.rest_speed_deg_s,
-                                  min_duration_s=settings.min_duration_s)
+                                  min_duration_s=settings.min_duration_s, standstill_deg=standstill_deg)
         found = [(m, _closest_end(m, ends)) for m in moves]
     moves_out = []
     for number, (m, info) in enumerate(found, start=1):

@@ -70,13 +70,15 @@ def test_program_needs_line():
 
 
 def test_moves_of_the_same_duration_are_told_apart_by_pose():
-    # the trace holds the thesis move and its reverse, both 1.184 s long: --duration matches the
-    # one whose ends are the move's
+    # the trace holds the thesis move (1.2 s) and a move back from HOME (1.188 s, samples/traces/
+    # make_traces.py), both timed to a few ms (power timing made both 1.184 s): --duration matches
+    # the one whose ends are the move's
     start = "{A1 -53.8,A2 -70.34,A3 98.82,A4 -69.87,A5 -58.7,A6 55.7}"
     end = "{A1 -7.61,A2 -119.27,A3 88.49,A4 10.27,A5 32.41,A6 -10.19}"
     doc = json.loads(_measure("--compare", start, end, "--duration", "1.2", "--format", "json").stdout)
     durations = [m["duration_s"] for m in doc["moves"]]
-    assert len(durations) == 2 and abs(durations[0] - durations[1]) < 1e-3
+    assert len(durations) == 2
+    assert durations == pytest.approx([1.2, 1.188], abs=0.01)
     assert doc["compare"]["matched_by"] == "duration" and doc["compare"]["move"] == 1
     assert doc["compare"]["pose_error_deg"] < 0.1
     # the reverse was recorded from the thesis end to another pose (42 deg away from the thesis
