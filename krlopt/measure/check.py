@@ -55,6 +55,9 @@ class CheckedMove:
     forecast_before_j: float
     forecast_after_j: float
     budget_s: float | None = None
+    # how the forecast durations are timed (krlopt.motion.timing): to standstill, or, where the
+    # move's end blends into a motion optimize knows, until that motion starts
+    forecast_duration_kind: str = "to_standstill"
     # [min, max] over the controller variants the forecast ran in (None: the default model alone)
     forecast_change_range_s: list[float] | None = None
     forecast_saving_range_j: list[float] | None = None
@@ -217,8 +220,10 @@ def _matching(folder: Path, rel: Path) -> Path | None:
                  if p.is_file() and p.relative_to(folder).as_posix().lower() == key), None)
 
 
-def _forecast_ranges(checked: CheckedMove, written_before, written_after, robot, names) -> None:
+def _forecast_ranges(checked: CheckedMove, written_before, written_after, robot, names,
+                     next_motions=(None, None)) -> None:
     """The forecast's time change and saving [min, max] over the controller variants."""
+    from ..motion.timing import move_duration
     from ..motion.variants import motion_variants
     from ..robot.description import load_robot
     from .program import forecast
@@ -228,8 +233,9 @@ def _forecast_ranges(checked: CheckedMove, written_before, written_after, robot,
         return
     changes, savings = [checked.forecast_change_s], [checked.forecast_saving_j]
     for v in variants[1:]:
-        fb, fa = forecast(written_before, v.desc), forecast(written_after, v.desc)
-        changes.append(float(fa.duration_s - fb.duration_s))
+        fb = forecast(written_before, v.desc, next_motion=next_motions[0])
+        fa = forecast(written_after, v.desc, next_motion=next_motions[1])
+        changes.append(float(move_duration(fa) - move_duration(fb)))
         savings.append(float(fb.energies[ENERGY_MODEL] - fa.energies[ENERGY_MODEL]))
     checked.forecast_change_range_s = [min(changes), max(changes)]
     checked.forecast_saving_range_j = [min(savings), max(savings)]
@@ -245,20 +251,23 @@ def check(before: Measurement, after: Measurement, orig: Path, out: Path, *, rob
     The forecast is the default controller model's; unless ``nominal``, the move also carries the
     range of the forecast over the controller variants (``variants``: names, None for the set), as
     optimize reports it."""
-    from .program import forecast, program_move
+    from ..motion.timing import duration_kind, move_duration
+    from .program import forecast, program_move_next
 
     orig_root = orig if orig.is_dir() else orig.parent
     out_root = out if out.is_dir() else out.parent
     warnings = list(before.warnings) + list(after.warnings)
     moves = []
     for rel, orig_src, out_src, via, move_out, move_orig in via_moves(orig, out):
-        written_before = program_move(orig_src, move_orig.line, robot, orig_root)
-        written_after = program_move(out_src, move_out.line, robot, out_root)
-        fb, fa = forecast(written_before, robot), forecast(written_after, robot)
+        written_before, next_before = program_move_next(orig_src, move_orig.line, robot, orig_root)
+        written_after, next_after = program_move_next(out_src, move_out.line, robot, out_root)
+        fb = forecast(written_before, robot, next_motion=next_before)
+        fa = forecast(written_after, robot, next_motion=next_after)
         module = Path(out_src).stem.upper()
         checked = CheckedMove(rel.as_posix(), module, "X" + via.name, via.line, move_out.line, move_orig.line,
-                              move_out.target, float(fb.duration_s), float(fa.duration_s),
-                              float(fb.energies[ENERGY_MODEL]), float(fa.energies[ENERGY_MODEL]))
+                              move_out.target, move_duration(fb), move_duration(fa),
+                              float(fb.energies[ENERGY_MODEL]), float(fa.energies[ENERGY_MODEL]),
+                              forecast_duration_kind=duration_kind(fb))
         checked.before = measured(before, module, [motion_lines(move_orig)], written_before.start,
                                   written_before.end, pose_tolerance)
         checked.after = measured(after, module, [motion_lines(via.motion), motion_lines(move_out)],
@@ -288,7 +297,8 @@ def check(before: Measurement, after: Measurement, orig: Path, out: Path, *, rob
                 checked.verdict = "kept"
                 checked.reason = f"{change:+.3f} s, within the {budget:.3f} s tolerance"
         if not nominal:
-            _forecast_ranges(checked, written_before, written_after, robot, variants)
+            _forecast_ranges(checked, written_before, written_after, robot, variants,
+                             (next_before, next_after))
         moves.append(checked)
     if not moves:
         warnings.append(f"{out}: no via point krlopt wrote")
