@@ -53,6 +53,7 @@ def pair(tmp_path_factory):
     for name, moves in programs.items():
         rec = robot.run(w.start, moves)
         (truth[name],) = rec.moves
+        truth[name + "_clean"] = (rec.t, rec.clean_q_deg, np.asarray(moves[-1].target_deg, float))
         write_csv(tmp / f"{name}.csv", rec)
         write_trace(tmp / name, rec.t, rec.q_deg, tau_nm=rec.tau_nm)
         write_trace(tmp / f"{name}_ipo", rec.t, rec.q_deg, tau_nm=rec.tau_nm, drives=())
@@ -107,3 +108,20 @@ def test_check_gives_the_same_verdict_on_both_formats(pair):
         assert move.before.duration_s == pytest.approx(truth["before"][1] - truth["before"][0], abs=0.03)
     assert csv.verdict == kuka.verdict
     assert np.isfinite(csv.budget_s) and csv.budget_s == pytest.approx(kuka.budget_s, abs=0.001)
+
+
+def test_the_standstill_tolerance_is_the_robot_descriptions(pair, tmp_path):
+    """A description whose controller model stands still within 0.05 deg (an overlay) times the
+    recordings to that: the end where the simulator's noise-free motion comes within 0.05 deg."""
+    _, truth, files = pair
+    overlay = tmp_path / "loose.toml"
+    overlay.write_text('[overlay]\nbase = "kr210-r2700-2"\n\n[motion]\nstandstill_tolerance_deg = 0.05\n',
+                       encoding="utf-8")
+    for name in ("before", "after"):
+        t, q, target = truth[name + "_clean"]
+        true_end = t[np.flatnonzero(np.abs(q - target).max(axis=1) > 0.05)[-1] + 1]  # on the 4 ms grid
+        for fmt in ("csv", "kuka-trace"):
+            (loose,) = load_measurement(files[name][fmt], robot=overlay).moves
+            (tight,) = load_measurement(files[name][fmt]).moves
+            assert loose.end_s == pytest.approx(true_end, abs=STEP), (name, fmt)
+            assert loose.end_s < tight.end_s - 0.01 and loose.start_s == tight.start_s
