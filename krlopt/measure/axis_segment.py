@@ -8,15 +8,22 @@ model's ``duration_s``, from the start of the motion to standstill at its target
 - its **start** is where the axes leave their rest position: the deviation from rest
   extrapolated back to zero (:func:`onset`), the forecast's t = 0 (the setpoint leaves rest; a
   causal setpoint filter moves the axes from that instant on, however slowly);
-- its **end** is **standstill**: the last time an axis is farther than the standstill
-  tolerance from the rest position it arrives at (:func:`standstill`). The tolerance is the
-  model's own (``[motion] standstill_tolerance_deg`` of the robot description, 0.01 deg),
-  raised to the recording's position noise where that is larger. A motion whose setpoint
-  filter settles exponentially (a lag) never arrives exactly, so "to standstill" only has a
-  meaning with a tolerance; an extrapolated exact arrival depended on the noise and the fit
-  window by tens of ms. The positions are smoothed first (zero-phase, quadratic over
-  ``SMOOTH_S``) so that the noise does not delay the last crossing; the crossing is
-  interpolated between samples, on a 4 ms and on a 12 ms time base alike.
+- its **end** is **standstill** at the rest position it arrives at (:func:`standstill`), timed
+  as the controller model times its own:
+
+  - an approach that *arrives* (its last per cent fits a power law d = c (t_end - t)^p with
+    p <= ``P_SETTLE``: a jerk-limited stop arrives like p = 3, behind a moving average 4-5)
+    ends at its arrival, extrapolated like the start, as the model's moving-average filter
+    times its standstill (the planned end + T);
+  - an approach that *settles* (best fitted by a larger power: the exponential approach
+    behind a lag, which never arrives; its extrapolated "arrival" moved with the noise and the
+    rest estimate by tens of ms) ends the last time an axis is farther than the standstill
+    tolerance from its rest, as the model's lag and first-/second-order filters time theirs.
+    The tolerance is the model's own (``[motion] standstill_tolerance_deg`` of the robot
+    description, 0.01 deg), raised to the recording's position noise where that is larger; the
+    positions are smoothed first (zero-phase, quadratic over ``SMOOTH_S``) so that the noise
+    does not delay the last crossing, which is interpolated between samples, on a 4 ms and on
+    a 12 ms time base alike.
 
 Where the move blends into the next motion (motion info, below) it ends where the drive takes
 up the next motion instead, as the forecast's blended end lasts until the next motion starts.
@@ -241,14 +248,14 @@ def standstill(t: np.ndarray, part: np.ndarray, eps: float, tolerance: float,
 
 
 def window_move(t: np.ndarray, q_deg: np.ndarray, lo: int, hi: int, eps: float,
-                event: int | None = None, standstill_deg: float = STANDSTILL_DEG) -> AxisMove:
+                event: int | None = None, tolerance: float = STANDSTILL_DEG) -> AxisMove:
     """The move inside samples ``lo`` .. ``hi - 1``, at rest at ``q[lo]`` before and ``q[hi-1]``
-    after: from its onset to its standstill (the module's definition, above)."""
+    after: from its onset to its standstill (the module's definition, above; ``tolerance``:
+    :func:`standstill_tolerance` of the recording)."""
     part, times = q_deg[lo:hi], t[lo:hi]
     before = np.median(part[:max(1, min(REST_SAMPLES, len(part) // 4))], axis=0)  # noise averaged out
     start = onset(times, np.abs(part - before).max(axis=1), eps)
-    end = None if start is None else standstill(times, part, eps, standstill_tolerance(q_deg, standstill_deg),
-                                                start)
+    end = None if start is None else standstill(times, part, eps, tolerance, start)
     if start is None or end is None or not end > start:
         return AxisMove(lo, lo, float(t[lo]), float(t[lo]), event)
     first = max(lo, int(np.searchsorted(t, start, side="right")) - 1)
@@ -265,12 +272,12 @@ def segment_by_motion(t: np.ndarray, q_deg: np.ndarray, qd_deg_s: np.ndarray, *,
     runs = np.column_stack([np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1])
     dt = float(np.median(np.diff(t)))
     runs = [r for r in runs if (r[1] - r[0]) * dt >= min_duration_s]
-    eps = tolerance_deg(q_deg)
+    eps, tolerance = tolerance_deg(q_deg), standstill_tolerance(q_deg, standstill_deg)
     moves = []
     for k, (a, b) in enumerate(runs):
         lo = 0 if k == 0 else (runs[k - 1][1] + a) // 2
         hi = len(t) if k == len(runs) - 1 else (b + runs[k + 1][0]) // 2 + 1
-        move = window_move(t, q_deg, int(lo), int(hi), eps, standstill_deg=standstill_deg)
+        move = window_move(t, q_deg, int(lo), int(hi), eps, tolerance=tolerance)
         if move.moved:
             moves.append(move)
     return moves
@@ -281,12 +288,12 @@ def timed_runs(t: np.ndarray, q_deg: np.ndarray, runs,
     """Moves found otherwise (``runs``: (K, 2) first/last sample, e.g. by power), each timed by
     :func:`window_move` in the window reaching halfway to its neighbours; a run whose axes do
     not move keeps its samples' times."""
-    eps = tolerance_deg(q_deg)
+    eps, tolerance = tolerance_deg(q_deg), standstill_tolerance(q_deg, standstill_deg)
     moves = []
     for k, (a, b) in enumerate(runs):
         lo = 0 if k == 0 else (int(runs[k - 1][1]) + int(a)) // 2
         hi = len(t) if k == len(runs) - 1 else (int(b) + int(runs[k + 1][0])) // 2 + 1
-        move = window_move(t, q_deg, lo, hi, eps, standstill_deg=standstill_deg)
+        move = window_move(t, q_deg, lo, hi, eps, tolerance=tolerance)
         move = move if move.moved else AxisMove(int(a), int(b), float(t[a]), float(t[b]))
         if moves and move.first <= moves[-1].last:  # moves meeting at a stop share no sample
             move = replace(move, first=min(moves[-1].last + 1, move.last))
@@ -306,13 +313,13 @@ def _moving(q_deg: np.ndarray, a: int, b: int, eps: float) -> bool:
 def segment_by_events(t: np.ndarray, q_deg: np.ndarray, starts_s: list[float],
                       standstill_deg: float = STANDSTILL_DEG) -> list[AxisMove]:
     """One move per START time in ``starts_s`` (sorted): from it to the next one."""
-    eps = tolerance_deg(q_deg)
+    eps, tolerance = tolerance_deg(q_deg), standstill_tolerance(q_deg, standstill_deg)
     moves, windows = [], []
     for k, time_s in enumerate(starts_s):
         lo = int(np.clip(np.searchsorted(t, time_s), 0, len(t) - 1))
         following = starts_s[k + 1] if k + 1 < len(starts_s) else None
         hi = len(t) if following is None else int(np.clip(np.searchsorted(t, following), lo + 1, len(t)))
-        moves.append(window_move(t, q_deg, lo, hi, eps, event=k, standstill_deg=standstill_deg))
+        moves.append(window_move(t, q_deg, lo, hi, eps, event=k, tolerance=tolerance))
         windows.append((lo, hi))
     lag = 0.0
     for k in range(len(moves)):
