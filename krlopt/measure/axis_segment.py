@@ -15,7 +15,8 @@ model's ``duration_s``, from the start of the motion to standstill at its target
     p <= ``P_SETTLE``: a jerk-limited stop arrives like p = 3, behind a moving average 4-5)
     ends at its arrival, extrapolated like the start, as the model's moving-average filter
     times its standstill (the planned end + T);
-  - an approach that *settles* (best fitted by a larger power: the exponential approach
+  - an approach that *settles* (its smoothed last part, above the noise and over at least
+    ``SETTLE_SAMPLES`` samples, best fitted by a larger power: the exponential approach
     behind a lag, which never arrives; its extrapolated "arrival" moved with the noise and the
     rest estimate by tens of ms) ends the last time an axis is farther than the standstill
     tolerance from its rest, as the model's lag and first-/second-order filters time theirs.
@@ -44,7 +45,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 import numpy as np
-from scipy.signal import savgol_filter
+from scipy.signal import savgol_coeffs, savgol_filter
 
 EPS_MIN_DEG = 0.002  # position tolerance: at least this [deg] ...
 EPS_MAX_DEG = 0.05  # ... at most this, and 5x the recording's noise in between
@@ -110,19 +111,21 @@ FIT_POWERS = np.arange(1.5, 8.01, 0.25)
 SETTLE_POWERS = np.arange(1.5, 12.01, 0.25)
 P_SETTLE = 8.0
 SETTLE_WINDOW = 16  # ... fitted from eps to this many eps (the last part of the approach, where a lag shows)
+SETTLE_SAMPLES = 6  # ... over at least this many samples (fewer: it arrives, as a short move's end does)
 
 
 def _fitted_power_law(t: np.ndarray, dev: np.ndarray, low: float, high: float,
-                      powers: np.ndarray = FIT_POWERS) -> tuple[float, float] | None:
+                      powers: np.ndarray = FIT_POWERS, min_samples: int = 3) -> tuple[float, float] | None:
     """(t0, p) of d = c (t - t0)^p fitted by least squares to the samples from the first above
     ``low`` to the first above ``high`` (each of ``powers`` tried, 1.5..8: d^(1/p) is then a line
-    in t, whose zero is t0; the power with the smallest residual in d wins); None: too few samples."""
+    in t, whose zero is t0; the power with the smallest residual in d wins); None: fewer than
+    ``min_samples`` samples."""
     above_low = np.flatnonzero(dev > low)
     above_high = np.flatnonzero(dev > high)
     if not above_low.size or not above_high.size:
         return None
     a, b = int(above_low[0]), int(above_high[0])
-    if b - a < 2:
+    if b - a + 1 < min_samples:
         return None
     tt, dd = t[a:b + 1], dev[a:b + 1]
     best = None
@@ -209,11 +212,20 @@ def standstill_tolerance(q_deg: np.ndarray, standstill_deg: float = STANDSTILL_D
     return max(float(standstill_deg), noise_deg(q_deg))
 
 
+def standstill_note(q_deg: np.ndarray, standstill_deg: float = STANDSTILL_DEG) -> str | None:
+    """What was assumed where the recording's noise raises the standstill tolerance, else None."""
+    tolerance = standstill_tolerance(q_deg, standstill_deg)
+    if tolerance <= standstill_deg:
+        return None
+    return (f"standstill within {tolerance:.3g} deg, the recording's position noise, not the model's "
+            f"{standstill_deg:g} deg: a move that settles is timed to that")
+
+
 def settles(t: np.ndarray, dev: np.ndarray, eps: float) -> bool:
     """Whether an approach (``dev``, the deviation from the rest it arrives at, over ``t``) settles
     rather than arrives: no power law of a finite arrival fits its last per cent (the best power
     is above ``P_SETTLE``), as behind a lag filter, whose approach is exponential."""
-    fit = _fitted_power_law(-t[::-1], dev[::-1], eps, SETTLE_WINDOW * eps, SETTLE_POWERS)
+    fit = _fitted_power_law(-t[::-1], dev[::-1], eps, SETTLE_WINDOW * eps, SETTLE_POWERS, SETTLE_SAMPLES)
     return fit is not None and fit[1] >= P_SETTLE
 
 
@@ -234,17 +246,28 @@ def standstill(t: np.ndarray, part: np.ndarray, eps: float, tolerance: float,
     """When the axes of a window ``part`` (at rest at its end) come to standstill there (the
     module's definition): the arrival extrapolated along the approach (:func:`onset`, backwards)
     where it arrives, else the last time an axis of the smoothed positions is farther than
-    ``tolerance`` from its rest (``after_s``: not before this); None where no axis ever was."""
+    ``tolerance`` from its rest (``after_s``: not before this); None where no axis ever was.
+    Whether it settles is judged on the smoothed positions, above their (smaller) noise."""
     dt = float(np.median(np.diff(t))) if len(t) > 1 else 1.0
     rest = np.median(part[-max(1, min(REST_SAMPLES, len(part) // 4)):], axis=0)
     dev = np.abs(part - rest).max(axis=1)
-    if settles(t, dev, eps):
-        rest = np.median(part[-rest_samples(len(part), dt):], axis=0)  # a settled rest: more samples
-        end = _tolerance_crossing(t, np.abs(_smoothed(part, dt) - rest).max(axis=1), tolerance)
+    smooth = _smoothed(part, dt)
+    settled_rest = np.median(part[-rest_samples(len(part), dt):], axis=0)  # a settled rest: more samples
+    smooth_dev = np.abs(smooth - settled_rest).max(axis=1)
+    if settles(t, smooth_dev, max(EPS_MIN_DEG, eps * _noise_gain(len(part), dt))):
+        end = _tolerance_crossing(t, smooth_dev, tolerance)
     else:
         back = onset(-t[::-1], dev[::-1], eps)
         end = None if back is None else -back
     return end if end is None or after_s is None else max(end, after_s)
+
+
+def _noise_gain(n: int, dt: float) -> float:
+    """How much of white noise :func:`_smoothed` leaves (the rms of its centre coefficients)."""
+    width = int(round(SMOOTH_S / dt)) | 1
+    if width < 5 or n <= width:
+        return 1.0
+    return float(np.sqrt(np.sum(savgol_coeffs(width, 2) ** 2)))
 
 
 def window_move(t: np.ndarray, q_deg: np.ndarray, lo: int, hi: int, eps: float,

@@ -7,7 +7,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..motion.energy import all_energies, per_axis_breakdown
-from .axis_segment import STANDSTILL_DEG, AxisMove, segment_by_events, segment_by_motion, timed_runs
+from .axis_segment import (
+    STANDSTILL_DEG,
+    AxisMove,
+    segment_by_events,
+    segment_by_motion,
+    standstill_note,
+    timed_runs,
+)
 from .read import Trace
 from .segment import Segmentation, segment
 from .signal import DEFAULT_CUTOFF_HZ, DEFAULT_ORDER, Signals, process
@@ -190,7 +197,8 @@ def measure(
              for number, m in enumerate(timed, start=1)]
     if not moves:
         warnings.append(f"{trace.path}: no move above {settings.threshold_w:g} W summed |power|")
-    return Measurement(trace.path, signals, moves, settings, warnings)
+    note = standstill_note(np.degrees(signals.q_rad), standstill_deg)
+    return Measurement(trace.path, signals, moves, settings, warnings, assumptions=[note] if note else [])
 
 
 def _measured_move(number: int, signals: Signals, first: int, last: int, start_s: float, end_s: float,
@@ -274,6 +282,9 @@ def measure_recording(
         assumptions.append("blended motions split where the drive takes up the next one: its START "
                            "TIME plus the lag TIME-to-motion of the run's first motion (no public "
                            "recording of a blend; the plan of a blended motion may end at its blend)")
+    note = standstill_note(q_deg, standstill_deg)
+    if note:
+        assumptions.append(note)
     if segmented_by == "motion info":
         assumptions.append("PROG.TXT LINE taken as the line of the module's .src (1-based, folds "
                            "counted as written)")

@@ -125,3 +125,27 @@ def test_the_standstill_tolerance_is_the_robot_descriptions(pair, tmp_path):
             (tight,) = load_measurement(files[name][fmt]).moves
             assert loose.end_s == pytest.approx(true_end, abs=STEP), (name, fmt)
             assert loose.end_s < tight.end_s - 0.01 and loose.start_s == tight.start_s
+
+
+def test_a_recording_noisier_than_the_tolerance_stands_still_within_its_noise_and_says_so(pair, tmp_path):
+    """Position noise of 0.008 deg (a coarse encoder, a shaking cell): standstill within 0.01 deg
+    cannot be told from the noise, so it is timed within the noise, and the JSON says so; the
+    CSV and the KUKA.Trace recording still agree, and the move ends no later than the truth."""
+    from tools.synthetic_robot import Recording
+
+    _, truth, files = pair
+    t, q, _ = truth["before_clean"]
+    noisy = q + np.random.default_rng(5).normal(0.0, 0.008, q.shape)
+    table = load_measurement(files["before"]["csv"])
+    rec = Recording(t, noisy, table.signals.tau[: len(t)])
+    write_csv(tmp_path / "noisy.csv", rec)
+    write_trace(tmp_path / "noisy", t, noisy, tau_nm=rec.tau_nm)
+    csv, kuka = load_measurement(tmp_path / "noisy.csv"), load_measurement(tmp_path / "noisy")
+    for m in (csv, kuka):
+        (note,) = [a for a in m.assumptions if a.startswith("standstill within")]
+        assert "not the model's 0.01 deg" in note
+    assert csv.moves[0].duration_s == pytest.approx(kuka.moves[0].duration_s, abs=STEP)
+    start, end = truth["before"]
+    for m in (csv, kuka):
+        assert end - 0.03 <= m.moves[0].end_s <= end + STEP and 0.0 <= m.moves[0].start_s - start <= 0.04
+    assert not any(a.startswith("standstill within") for a in table.assumptions)
