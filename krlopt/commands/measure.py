@@ -18,7 +18,8 @@ from ._common import CommandError, axes_from_option, finite, format_option, impl
               help="Write a PNG of the measured summed power (and the simulated one with --compare).")
 @click.option("--threshold", "threshold_w", type=click.FloatRange(min=0, min_open=True), default=50.0,
               show_default=True, metavar="W",
-              help="A move is where the summed |power| of the axes rises above this.")
+              help="A move is found where the summed |power| of the axes rises above this (CSV, "
+                   "RSI); it is then timed by its axes, from the onset to standstill.")
 @click.option("--release", "release_w", type=click.FloatRange(min=0), default=None, metavar="W",
               help="Level down to which a move is widened [default: 5x the noise floor at rest, "
                    "at least 1 % of --threshold].")
@@ -96,9 +97,10 @@ def command(log, fmt, plot, threshold_w, release_w, min_duration, merge_gap, cut
     <IPOC> in ms), or a KUKA.Trace recording given by any of its files or its prefix
     (NAME_KRCIpo.dat, NAME_NextGenDrive#1.dat, NAME_PROG.TXT, or NAME). Speeds come from the
     difference quotient, filtered by a zero-phase Butterworth low pass (--cutoff, --order);
-    power P = tau * speed per axis; moves are where the summed |power| exceeds --threshold
-    (KUKA.Trace: one move per motion of its PROG.TXT, else by axis motion). Energies: dc-bus,
-    per-axis and regen (J).
+    power P = tau * speed per axis; moves are found where the summed |power| exceeds --threshold
+    (KUKA.Trace: one move per motion of its PROG.TXT, else by axis motion), and every format
+    times a move alike by its axes, from the onset to standstill (docs/commissioning.md 2.2).
+    Energies: dc-bus, per-axis and regen (J), summed over that time.
 
     With --compare START END the model simulates that move and its figures are shown beside
     the matched measured move, with the error in % ((simulated - measured) / measured).
