@@ -223,17 +223,19 @@ def _start_proposals(tree, motions):
 
 
 def _single_end(tree, name: str) -> str | None:
-    """The one named point every routine called ``name`` of the tree ends at (None: several,
-    a literal, or not known)."""
+    """The one position every routine called ``name`` of the tree ends at: a named point, or an
+    axis literal ``{A1 ..,A6 ..}`` (None: several, a Cartesian literal, or not known)."""
     if tree is None:
         return None
     ends = set()
     for rid, summary in tree.flow.summaries.items():
         if rid.rsplit("::", 1)[-1] == name.upper():
-            ends |= {(p.kind, p.ref or p.key) for p in summary}
-    [(kind, point)] = ends if len(ends) == 1 else [(None, None)]
+            ends |= {(p.kind, p.ref or p.key, p.edits) for p in summary}
+    [(kind, point, edits)] = ends if len(ends) == 1 else [(None, None, None)]
+    if kind == "literal" and not edits and all(f"A{i} " in point for i in range(1, 7)):
+        return point  # an axis literal: the [[start]] entry gives it as axes
     declared = set(tree.global_point_names) | {n for names in tree.local_points.values() for n in names}
-    return point if kind == "point" and point.split("[")[0].upper() in declared else None
+    return point if kind == "point" and not edits and point.split("[")[0].upper() in declared else None
 
 
 def _blockers(paths, config_path, programs, checks, hints_path, indexes) -> dict:

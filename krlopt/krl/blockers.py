@@ -31,6 +31,7 @@ _NO_HINT = {  # what the project file cannot settle, and why
     Kind.SYSTEM_VALUE: "computed at run time", Kind.RELATIVE: "a relative move",
     Kind.EXPRESSION_TARGET: "computed at run time", Kind.SYSTEM_TARGET: "computed at run time",
     Kind.BRAKE: "the robot stops anywhere", Kind.PARSE_FAILED: "fix the file",
+    Kind.CURRENT_DIFFERS: "the paths leave the robot at different points",
 }
 
 
@@ -96,8 +97,9 @@ def describe(cause: Cause, suggest: Callable[[str], tuple[str, str] | None] = la
         if (proposal := suggest(name)) is None:
             return ((k.value, name.upper()), text, None)
         point, why = proposal
+        where = {"axes": point} if point.startswith("{") else {"point": point}  # an axis literal, or a name
         return ((k.value, name.upper()), f"{text} (proposed: {point}, {why})",
-                _toml("start", routine=name, point=point))
+                _toml("start", routine=name, **where))
     if k is Kind.SPEED_COMPUTED:
         routine = _speed_routine(cause)
         text = f"the speed is computed on the controller ({root.subject}"

@@ -26,6 +26,8 @@ class Kind(Enum):
     VALUE_UNREADABLE = "value unreadable"
     COMPUTED = "computed"
     SYSTEM_VALUE = "system value"
+    CURRENT_UNKNOWN = "current position unknown"  # x = $AXIS_ACT where ``inner`` is why the robot's is
+    CURRENT_DIFFERS = "current position differs"  # x = $AXIS_ACT where paths leave it at different points
     RELATIVE = "relative move"
     EXPRESSION_TARGET = "expression target"
     TARGET_UNKNOWN = "target unknown"  # a move to a variable whose value is ``inner``
@@ -63,7 +65,7 @@ class Cause:
     def root(self) -> Cause:
         """The innermost cause: what has to be settled to lift this one."""
         cause = self
-        while cause.inner is not None and cause.kind in (Kind.AFTER_CALL, Kind.TARGET_UNKNOWN):
+        while cause.inner is not None and cause.kind in _WRAPS:
             cause = cause.inner
         return cause
 
@@ -71,6 +73,8 @@ class Cause:
         return _RENDER[self.kind](self)
 
 
+# kinds that only pass on their ``inner`` cause: lifting that lifts them
+_WRAPS = (Kind.AFTER_CALL, Kind.TARGET_UNKNOWN, Kind.CURRENT_UNKNOWN)
 RESUMES_TEXT = "it ends with RESUME"
 
 
@@ -98,6 +102,10 @@ _RENDER = {
     Kind.COMPUTED: lambda c: f"{c.subject} is computed at line {c.line} ({c.detail})",
     Kind.SYSTEM_VALUE: lambda c: f"{c.subject} is assigned {c.detail} at line {c.line}: known only on the "
                                  "controller",
+    Kind.CURRENT_UNKNOWN: lambda c: f"{c.subject} is assigned {c.detail} at line {c.line}, where the robot's "
+                                    f"position is not known: {c.inner.text()}",
+    Kind.CURRENT_DIFFERS: lambda c: f"{c.subject} is assigned {c.detail} at line {c.line}, where the paths "
+                                    "leave the robot at different points",
     Kind.RELATIVE: lambda c: f"after a relative move at line {c.line}",
     Kind.EXPRESSION_TARGET: lambda c: f"after a move to the expression {c.subject!r} at line {c.line}",
     Kind.TARGET_UNKNOWN: lambda c: f"after a move to {c.subject} at line {c.line}: {c.inner.text()}",

@@ -50,7 +50,7 @@ _BAS_ARG = re.compile(r"BAS\s*\(\s*#\s*(\w+)", re.I)
 _BAS_VALUE = re.compile(r"BAS\s*\(\s*#\s*\w+\s*,\s*(.*?)\s*\)\s*$", re.I)
 _VEL_AXIS = re.compile(r"\$VEL_AXIS\s*\[\s*([1-6])\s*\]\s*=\s*(.+?)\s*$", re.I)
 # targets that are the robot's current position: the move goes nowhere
-CURRENT = {"$AXIS_ACT", "$POS_ACT", "$AXIS_ACT_MES", "$POS_ACT_MES"}
+CURRENT = {"$AXIS_ACT", "$POS_ACT", "$AXIS_ACT_MES", "$POS_ACT_MES", "$AXIS_ACT_MEAS", "$POS_ACT_MEAS"}
 # in an interrupt handler: where the robot was interrupted (a move there returns)
 RETURNING = {"$AXIS_INT", "$POS_INT", "$AXIS_RET", "$POS_RET"}
 # bound of every fixpoint (a routine's states, the entries across call sites); the lattices
@@ -747,7 +747,7 @@ class Engine:
             else:
                 env[name] = unknown(Kind.FIELD_COMPUTED, f"{m.group(1)}.{fld}", line, detail=rhs)
             return replace(state, env=tuple(sorted(env.items())))
-        env[name] = self._value(mod, rhs, line, name, dict(state.env))
+        env[name] = self._value(mod, rhs, line, name, dict(state.env), state.positions)
         return replace(state, env=tuple(sorted(env.items())))
 
     @staticmethod
@@ -759,7 +759,7 @@ class Engine:
         partial = Pos("literal", PARTIAL, edits=((axis, float(rhs)),), line=line, where=f"set at line {line}")
         return compose_speeds(frozenset({partial}), speeds)
 
-    def _value(self, mod, rhs: str, line: int, name: str, env: dict) -> Pos:
+    def _value(self, mod, rhs: str, line: int, name: str, env: dict, positions: frozenset) -> Pos:
         if rhs.startswith("{"):
             try:
                 agg = parse_aggregate(rhs, "")
@@ -772,6 +772,8 @@ class Engine:
             return unknown(Kind.COMPUTED, name, line, detail=rhs)
         if key in env:
             return env[key]
+        if key in CURRENT:
+            return _current(positions, name, rhs, line)
         if key.startswith("$"):
             return unknown(Kind.SYSTEM_VALUE, name, line, detail=rhs)
         return replace(self.point(mod, rhs, key), line=line, where=f"assigned at line {line}")
@@ -953,23 +955,57 @@ class Engine:
                     motion.start = StartInfo(False, reason=DEAD)
                     continue
                 _, value = self.target(mod, motion, state)
-                motion.target_value = value
-                motion.start = decide(motion, state, entry, routine.name)
+                motion.target_value = _at_entry(value, entry, routine.name)
+                motion.start = decide(motion, state, entry, routine.name, first=motion is routine.motions[0])
                 motion.speed = decide_speed(state.speeds, speed_entry)
 
 
-def _entry_text(cause: Cause, state: State, routine: str) -> str:
-    """An unknown entry, said from the motion's routine."""
+def _current(positions: frozenset, name: str, rhs: str, line: int) -> Pos:
+    """The value of ``name = $AXIS_ACT`` (or $POS_ACT): where the robot is at that line, the one
+    position every path leaves it at (ENTRY: where the routine was entered)."""
+    ordered = sorted(positions, key=_order)
+    if len(ordered) == 1:
+        p = ordered[0]
+        if p.kind == "unknown":
+            return unknown(Kind.CURRENT_UNKNOWN, name, line, detail=rhs, inner=p.cause)
+        label = f"{rhs} at line {line}" if p.kind == "entry" else p.label
+        return replace(p, label=label, line=line, where=f"assigned {rhs} at line {line}"
+                       + (f" ({p.text()})" if p.kind != "entry" else ""))
+    unknowns = [p for p in ordered if p.kind == "unknown"]
+    if unknowns:  # the first path's cause: lifting it shows the others
+        return unknown(Kind.CURRENT_UNKNOWN, name, line, detail=rhs, inner=unknowns[0].cause)
+    return unknown(Kind.CURRENT_DIFFERS, name, line, detail=rhs)
+
+
+def _at_entry(value: Pos | None, entry: frozenset, routine: str) -> Pos | None:
+    """A target variable's value where it is ENTRY (``x = $AXIS_ACT`` before any motion): the
+    one position the routine is entered at, else unknown with why."""
+    if value is None or value.kind != "entry":
+        return value
+    if len(entry) == 1 and (p := next(iter(entry))).kind != "unknown":
+        return replace(p, label=f"{p.label} (where {routine}() is entered)")
+    unknowns = sorted((p for p in entry if p.kind == "unknown"), key=_order)
+    if unknowns:
+        return unknowns[0]
+    return unknown(Kind.CURRENT_DIFFERS, value.label, value.line, detail="its entry")
+
+
+def _entry_text(cause: Cause, state: State, routine: str, first: bool = True) -> str:
+    """An unknown entry, said from the motion's routine (``first``: no motion is before it in
+    the routine's text)."""
     name = cause.subject
     if name != routine:
         return (f"reached from the start of {name}() without a motion, and no call in the tree says "
                 f"where the robot is when {name}() starts")
     if state.positions == frozenset({ENTRY}):
-        return f"first motion of routine {name}"
+        if first:
+            return f"first motion of routine {name}"
+        return (f"the robot is where routine {name} was entered: no motion on the paths before it moves "
+                "it away")
     return f"a path from the start of routine {name} reaches it without a motion"
 
 
-def decide(motion: Motion, state: State, entry: frozenset, routine: str) -> StartInfo:
+def decide(motion: Motion, state: State, entry: frozenset, routine: str, first: bool = True) -> StartInfo:
     """The StartInfo of ``motion`` from its in-state; never guesses between disagreeing paths.
     ``causes`` holds every cause on the paths to it (each armed interrupt, each unknown)."""
     flagged = motion.flag.options.get("start") if motion.flag else None
@@ -989,7 +1025,7 @@ def decide(motion: Motion, state: State, entry: frozenset, routine: str) -> Star
         return StartInfo(False, candidates=candidates if len(known) > 1 else [], reason=armed[0].text(),
                          causes=causes)
     if unknowns:
-        reasons = [_entry_text(p.cause, state, routine) if p.cause.kind is Kind.ENTRY else p.text()
+        reasons = [_entry_text(p.cause, state, routine, first) if p.cause.kind is Kind.ENTRY else p.text()
                    for p in unknowns]
         reason = "; ".join(dict.fromkeys(reasons))
         if known:

@@ -305,7 +305,9 @@ PTP XP5
 """))
     assert _known(s[4], "XST2") and s[4].label == "xP (= XST2)"
     assert _known(s[7], "XST2") and s[7].edits == (("Z", 500.0),)
-    assert not s[10].known and "$POS_ACT" in s[10].reason
+    # xP = $POS_ACT where the robot is at XP4 (line 8): PTP xP goes back to XP4 (before: unknown,
+    # "known only on the controller")
+    assert _known(s[10], "XP4") and s[10].line == 9
 
 
 def test_assignment_on_one_path_only_is_unknown(tmp_path):

@@ -165,4 +165,4 @@ def test_top_five_hints_per_backup_on_the_whole_corpus(corpus_dir, corpus_ranked
     assert _end_known_starts(corpus_ranked) == (70, 36)
     total, known = _end_known_starts(after)
     print(f"\nknown starts with the top five hints per backup: {known} of {total}")
-    assert total == 70 and known >= 54
+    assert total == 70 and known >= 55
