@@ -23,6 +23,9 @@ from .robot.description import RobotDescription
 AXIS_TYPES = {"E6AXIS", "AXIS"}
 CARTESIAN_TYPES = {"E6POS", "POS", "FRAME"}
 AXIS_KEYS = tuple(f"A{i}" for i in range(1, 7))
+# two IK solutions of a Cartesian relative move this close (norm over the axes, deg) to the axes
+# before it: which one the controller takes is not known
+AMBIGUOUS_DEG = 1.0
 
 
 @dataclass
@@ -340,13 +343,95 @@ def origin_motion(program: Program, motion: Motion) -> Motion | None:
 
 def resolve_start(desc: RobotDescription, program: Program, motion: Motion,
                   config: ControllerConfig | None) -> JointPoint:
-    """Where ``motion`` starts (the flow analysis' start point), in joint space."""
+    """Where ``motion`` starts (the flow analysis' start point), in joint space; after relative
+    moves, the point they start from moved by each of them (:func:`apply_shifts`)."""
     if not motion.start.known:
         raise KrlDataError(f"start not known ({motion.start.reason})", *_where(program, None, motion))
-    before = origin_motion(program, motion)
+    steps = motion.start.relative
+    before = origin_motion(program, motion) if not steps else _shift_motion(program, steps[0], motion)
     ctx = motion_context(program, before if before is not None else motion, config)
-    return resolve_point(desc, program, motion.start.point, motion.start.literal, ctx, motion=motion,
-                         scope=motion.start.scope, edits=motion.start.edits)
+    point = resolve_point(desc, program, motion.start.point, motion.start.literal, ctx, motion=motion,
+                          scope=motion.start.scope, edits=motion.start.edits)
+    return apply_shifts(desc, program, point, steps, config, motion) if steps else point
+
+
+def _shift_motion(program: Program, step, motion: Motion) -> Motion:
+    """The relative move of ``step`` (a krl.model.Shift) in ``program``; raises when it is in
+    another file (its tool and base are that file's)."""
+    if step.module == module_id(program):
+        found = next((m for m in program.motions if m.line == step.line), None)
+        if found is not None:
+            return found
+    raise KrlDataError(f"the relative move at line {step.line} of {step.module} is in another program: "
+                       "its tool and base are not followed there", *_where(program, None, motion))
+
+
+def apply_shifts(desc: RobotDescription, program: Program, point: JointPoint, steps,
+                 config: ControllerConfig | None, motion: Motion) -> JointPoint:
+    """``point`` moved by relative moves (krl.model.Shift ``steps``), each as the controller
+    runs it: axis offsets ``{A1 10}`` add in joint space; Cartesian ones ``{X 10, C 5}`` move the
+    TCP in the move's BASE (default: the translation added, the rotation about the BASE axes at
+    the TCP) or TOOL (#TOOL: the offset frame after the TCP frame), with the move's tool and
+    base, and keep the configuration: the IK solution with the same Status nearest the axes
+    before. Raises KrlDataError when out of reach, outside the axis ranges, or ambiguous."""
+    from .robot.frames import frame_to_matrix
+    from .robot.kinematics import forward_matrix, inverse_all, status_turn
+
+    axes = np.asarray(point.axes, dtype=float).copy()
+    for step in steps:
+        rel = _shift_motion(program, step, motion)
+        where = _where(program, None, rel)
+        label = f"relative move at line {step.line}"
+        delta = step.literal
+        if delta is None:
+            decl = find_point(program, step.point, step.scope)
+            if decl is None or not isinstance(decl.value, Aggregate):
+                raise KrlDataError(f"{label}: offset {step.point} is not a declared aggregate", *where)
+            delta = decl.value
+        if step.edits:
+            delta = with_edits(delta, step.edits, None)
+        keys = {str(k).upper() for k in delta.fields}
+        if any(delta.number(f"E{i}") for i in range(1, 7)):
+            raise KrlDataError(f"{label}: its offset moves external axes (not followed)", *where)
+        if keys & set(AXIS_KEYS) and keys & set("XYZABC"):
+            raise KrlDataError(f"{label}: offset {delta.fields} mixes axis and Cartesian fields", *where)
+        if keys & set(AXIS_KEYS):
+            for i, key in enumerate(AXIS_KEYS):
+                axes[i] += _finite(delta.get(key, 0.0), f"{label}: {key}", where)
+            try:
+                desc.check_axes(axes, label)
+            except KrlError as exc:
+                raise KrlDataError(str(exc), *where) from None
+            continue
+        ctx = motion_context(program, rel, config)
+        if ctx.tool_no and ctx.tool is None or ctx.base_no and ctx.base is None:
+            raise KrlDataError(f"{label}: TOOL_DATA[{ctx.tool_no}] or BASE_DATA[{ctx.base_no}] is not in "
+                               "$config.dat", *where)
+        offset = frame_to_matrix([_finite(delta.get(k, 0.0), f"{label}: {k}", where) for k in "XYZABC"])
+        now = forward_matrix(desc, axes, tool=ctx.tool, base=ctx.base)
+        if step.frame == "TOOL":
+            target = now @ offset
+        else:
+            target = now.copy()
+            target[:3, 3] += offset[:3, 3]
+            target[:3, :3] = offset[:3, :3] @ now[:3, :3]
+        try:
+            found = inverse_all(desc, target, tool=ctx.tool, base=ctx.base, near=axes)
+        except KrlError as exc:
+            raise KrlDataError(f"{label}: {exc}", *where) from None
+        status = status_turn(desc, axes)[0]
+        same = found[status_turn(desc, found)[0] == status] if len(found) else found
+        if len(same) == 0:
+            raise KrlDataError(f"{label}: no solution keeps the configuration (Status {status}) of the "
+                               "position before it", *where)
+        dist = np.linalg.norm(same - axes, axis=1)
+        order = np.argsort(dist, kind="stable")
+        if len(order) > 1 and dist[order[1]] - dist[order[0]] < AMBIGUOUS_DEG:
+            raise KrlDataError(f"{label}: two axis solutions are about as near the position before it "
+                               f"({dist[order[0]]:.1f} and {dist[order[1]]:.1f} deg): the controller's "
+                               "choice is not known", *where)
+        axes = np.asarray(same[order[0]], dtype=float)
+    return JointPoint(axes, point.name, "relative")
 
 
 def resolve_end(desc: RobotDescription, program: Program, motion: Motion,
@@ -358,6 +443,12 @@ def resolve_end(desc: RobotDescription, program: Program, motion: Motion,
     if isinstance(value, Pos):
         if value.kind not in ("point", "literal"):
             raise KrlDataError(f"target {motion.target}: {value.text()}", *_where(program, None, motion))
+        if value.rel:  # a relative move: where the robot was, moved by it (and those before)
+            base = _shift_motion(program, value.rel[0], motion)
+            point = resolve_point(desc, program, value.ref or None, value.literal,
+                                  motion_context(program, base, config), motion=motion,
+                                  scope=value.scope, edits=value.edits)
+            return apply_shifts(desc, program, point, value.rel, config, motion), ctx
         return resolve_point(desc, program, value.ref or None, value.literal, ctx, near=near, motion=motion,
                              scope=value.scope, edits=value.edits), ctx
     return resolve_point(desc, program, motion.target, motion.target_literal, ctx, near=near,

@@ -32,10 +32,14 @@ FIELDS = ("line", "kind", "target", "flagged", "start_known", "end_known", "end"
 def end_of(program: Program, motion: Motion) -> tuple[bool, str | None, str | None]:
     """(end known, "axis" | "via IK" | None, reason when not known) of a motion's target."""
     literal = motion.target_literal
+    if motion.kind.endswith("_REL"):  # known where the position before it and its offset are
+        value = motion.target_value
+        if isinstance(value, Pos) and value.kind in ("point", "literal") and value.rel:
+            return True, "relative", None
+        why = f": {value.text()}" if isinstance(value, Pos) else ""
+        return False, None, f"relative target{why}"
     if literal is not None:
         return _end_of_aggregate(literal, "literal target")
-    if motion.kind.endswith("_REL"):
-        return False, None, "relative target"
     if not motion.target:
         return False, None, "no target"
     value = motion.target_value
@@ -334,6 +338,8 @@ def start_fields(m: Motion) -> dict:
     """``start_point``, ``start_line`` (None unless known) and ``start_candidates`` of a motion."""
     info = m.start
     point = (info.point or (info.label if info.literal is not None else None)) if info.known else None
+    if info.known and info.relative:  # "XP1 moved by {Z 100} (line 5)": not the point XP1 itself
+        point = info.label
     return {"start_point": point, "start_line": info.line if info.known else None,
             "start_candidates": list(info.candidates)}
 

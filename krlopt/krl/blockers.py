@@ -28,7 +28,7 @@ _NO_HINT = {  # what the project file cannot settle, and why
     Kind.RECURSIVE: "recursion", Kind.NO_FIXPOINT: "analysis bound", Kind.VAR_DIFFERS: "computed at run time",
     Kind.VAR_INDEX: "computed at run time", Kind.FIELD_COMPUTED: "computed at run time",
     Kind.VALUE_UNREADABLE: "computed at run time", Kind.COMPUTED: "computed at run time",
-    Kind.SYSTEM_VALUE: "computed at run time", Kind.RELATIVE: "a relative move",
+    Kind.SYSTEM_VALUE: "computed at run time", Kind.RELATIVE: "computed at run time",
     Kind.EXPRESSION_TARGET: "computed at run time", Kind.SYSTEM_TARGET: "computed at run time",
     Kind.BRAKE: "the robot stops anywhere", Kind.PARSE_FAILED: "fix the file",
     Kind.CURRENT_DIFFERS: "the paths leave the robot at different points",

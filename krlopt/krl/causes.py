@@ -74,8 +74,23 @@ class Cause:
 
 
 # kinds that only pass on their ``inner`` cause: lifting that lifts them
-_WRAPS = (Kind.AFTER_CALL, Kind.TARGET_UNKNOWN, Kind.CURRENT_UNKNOWN)
+_WRAPS = (Kind.AFTER_CALL, Kind.TARGET_UNKNOWN, Kind.CURRENT_UNKNOWN, Kind.RELATIVE)
 RESUMES_TEXT = "it ends with RESUME"
+
+
+def _relative(c: Cause) -> str:
+    head = f"after a relative move at line {c.line}"
+    if c.detail == "from" and c.inner is not None:
+        return f"{head} from a position not known: {c.inner.text()}"
+    if c.detail == "from several":
+        return f"{head} from positions that differ on the paths before it"
+    if c.detail == "by" and c.inner is not None:
+        return f"{head} by {c.subject}: {c.inner.text()}"
+    if c.detail == "by":
+        return f"{head} by {c.subject}, an offset known only at run time"
+    if c.detail.startswith("more than"):
+        return f"{head}: {c.detail} relative moves one after the other (a loop of them)"
+    return head
 
 
 def _call(c: Cause) -> str:
@@ -106,7 +121,7 @@ _RENDER = {
                                     f"position is not known: {c.inner.text()}",
     Kind.CURRENT_DIFFERS: lambda c: f"{c.subject} is assigned {c.detail} at line {c.line}, where the paths "
                                     "leave the robot at different points",
-    Kind.RELATIVE: lambda c: f"after a relative move at line {c.line}",
+    Kind.RELATIVE: lambda c: _relative(c),
     Kind.EXPRESSION_TARGET: lambda c: f"after a move to the expression {c.subject!r} at line {c.line}",
     Kind.TARGET_UNKNOWN: lambda c: f"after a move to {c.subject} at line {c.line}: {c.inner.text()}",
     Kind.SYSTEM_TARGET: lambda c: f"after a move to the system variable {c.subject} at line {c.line}",

@@ -34,7 +34,7 @@ from ..resources import grammar_path
 from .causes import Armed, Cause, Kind
 from .cfg import Cfg, build_cfg, called_in, words
 from .hints import apply_move_facts
-from .model import Aggregate, Motion, Program, Routine, SpeedInfo, StartInfo
+from .model import Aggregate, Motion, Program, Routine, Shift, SpeedInfo, StartInfo
 from .values import parse_aggregate
 
 _SIMPLE = re.compile(r"[$A-Za-z_][\w$]*")
@@ -57,6 +57,7 @@ RETURNING = {"$AXIS_INT", "$POS_INT", "$AXIS_RET", "$POS_RET"}
 # are finite, so it is a safety net: what has not settled by then is unknown (Kind.NO_FIXPOINT)
 MAX_PASSES = 200  # of one routine's states
 MAX_ENTRY_PASSES = 200  # of the entries over all call sites
+MAX_SHIFTS = 8  # relative moves followed one after the other from a known position (a loop of them: unknown)
 DEAD = ("no path from the start of the routine reaches this motion (dead code after a GOTO, RETURN "
         "or a LOOP without EXIT, or after a call that never returns)")
 
@@ -102,6 +103,7 @@ class Pos:
     where: str = field(default="", compare=False)  # "after line 40", "where pick() ends (...)"
     literal: Aggregate | None = field(default=None, compare=False)
     cause: Cause | None = None  # why it is not known (kind "unknown")
+    rel: tuple = ()  # model.Shift: relative moves from this point (or the entry) to the position
 
     def text(self) -> str:
         return self.cause.text() if self.kind == "unknown" else f"{self.label} {self.where}".strip()
@@ -151,6 +153,30 @@ def compose_speeds(speeds: frozenset, before: frozenset, callee: str | None = No
                 out.append({Pos("literal", PARTIAL, edits=axes, line=p.line, where=where) if still_partial
                             else speed(axes, p.line, where)})
     return union(*out)
+
+
+def shifted(p: Pos, steps: tuple, where: str | None = None) -> Pos:
+    """``p`` moved on by relative moves (model.Shift ``steps``); unknown stays unknown, saying
+    after which relative move. ENTRY with steps: the routine's entry moved by them."""
+    if not steps:
+        return p
+    if p.kind == "unknown":  # wrapped once: a loop of relative moves must not nest it further
+        if p.cause.kind is Kind.RELATIVE:
+            return p
+        return unknown(Kind.RELATIVE, line=steps[0].line, detail="from", inner=p.cause)
+    if len(p.rel) + len(steps) > MAX_SHIFTS:  # a loop of relative moves: the lattice must stay finite
+        return unknown(Kind.RELATIVE, line=steps[-1].line, detail=f"more than {MAX_SHIFTS}")
+    moves = ", ".join(step.text() for step in steps)
+    label = f"{p.label}, {moves}" if p.rel else f"{p.label} moved by {moves}".strip()
+    return replace(p, rel=p.rel + tuple(steps), label=label, line=steps[-1].line,
+                   where=where if where is not None else f"after line {steps[-1].line}")
+
+
+def _entry_shifted(entry: frozenset, p: Pos) -> frozenset:
+    """The positions an ENTRY ``p`` stands for (the routine's ``entry``), moved on by its steps."""
+    if not p.rel:
+        return entry
+    return frozenset(shifted(q, p.rel, p.where or None) for q in entry)
 
 
 def unknown(kind: Kind, subject: str = "", line: int | None = None, **more) -> Pos:
@@ -478,11 +504,42 @@ class Engine:
             scope = None
         return Pos("point", key, scope, ref=text, label=text)
 
+    def offset(self, mod: Module, m: Motion, state: State) -> Shift | Pos:
+        """The offset of a relative move as a model.Shift, or an unknown Pos saying why not."""
+        frame = m.rel_frame or "BASE"
+        if m.target_literal is not None:
+            return Shift(m.line, mod.id, frame, literal=m.target_literal,
+                         literal_key=literal_key(m.target_literal))
+        key = _target_key(m.target or "")
+        if key is None or key.startswith("$"):
+            return unknown(Kind.RELATIVE, m.target or "", m.line, detail="by")
+        val = dict(state.env).get(key)
+        if val is None and "[" in key:
+            val = dict(state.env).get(key.split("[")[0] + "[]")
+        if val is not None and val.kind == "literal":
+            return Shift(m.line, mod.id, frame, literal=val.literal, literal_key=val.key, edits=val.edits)
+        if val is not None and val.kind == "point":
+            return Shift(m.line, mod.id, frame, point=val.ref, scope=val.scope, edits=val.edits)
+        if val is not None:  # assigned a computed value, or where the robot was
+            return unknown(Kind.RELATIVE, m.target, m.line, detail="by", inner=val.cause)
+        p = self.point(mod, m.target, key)
+        return Shift(m.line, mod.id, frame, point=m.target, scope=p.scope)
+
+    def relative(self, mod: Module, m: Motion, state: State) -> frozenset:
+        """The positions after a relative move: each position before, moved by its offset."""
+        step = self.offset(mod, m, state)
+        if isinstance(step, Pos):
+            return frozenset({step})
+        return frozenset(shifted(p, (step,)) for p in state.positions)
+
     def target(self, mod: Module, m: Motion, state: State) -> tuple[Pos | None, Pos | None]:
         """(position after the motion or None when it stays, the env value of its target)."""
         line = m.line
         if m.kind.endswith("_REL"):
-            return unknown(Kind.RELATIVE, line=line), None
+            after = self.relative(mod, m, state)
+            if len(after) == 1:
+                return next(iter(after)), next(iter(after))
+            return unknown(Kind.RELATIVE, line=line, detail="from several"), None
         if m.target_literal is not None:
             key = literal_key(m.target_literal)
             return Pos("literal", key, ref="", label=key, line=line, where=f"after line {line}",
@@ -516,6 +573,8 @@ class Engine:
             if s.motion.vel_percent and s.motion.kind in ("PTP", "PTP_REL"):  # SPTP ... WITH: this move only
                 axes = tuple((i, float(s.motion.vel_percent)) for i in range(1, 7))  # its inline form's BAS
                 state = replace(state, speeds=frozenset({speed(axes, s.line, f"set at line {s.line}")}))
+            if s.motion.kind.endswith("_REL"):
+                return replace(state, positions=self.relative(mod, s.motion, state))
             return state if pos is None else replace(state, positions=frozenset({pos}))
         if k == "call":  # functions in its arguments run first
             state = self._functions(mod, s.text[s.text.find("(") + 1:], s.line, state, rid)
@@ -698,7 +757,8 @@ class Engine:
         out = []
         for p in summary:
             if p.kind == "entry":
-                out.append(positions)
+                ends = f"where {callee}() ends (CALL at line {line})"
+                out.append(_entry_shifted(positions, replace(p, where=ends)))
             elif p.kind == "unknown":
                 out.append({unknown(Kind.AFTER_CALL, callee, line, inner=p.cause)})
             else:
@@ -934,7 +994,7 @@ class Engine:
         out = []
         for p in positions:
             if p.kind == "entry":
-                out.append(entry)
+                out.append(_entry_shifted(entry, p))
             elif p.kind == "unknown":
                 out.append({p})
             else:
@@ -982,8 +1042,10 @@ def _at_entry(value: Pos | None, entry: frozenset, routine: str) -> Pos | None:
     one position the routine is entered at, else unknown with why."""
     if value is None or value.kind != "entry":
         return value
-    if len(entry) == 1 and (p := next(iter(entry))).kind != "unknown":
+    if len(entry) == 1 and (p := next(iter(_entry_shifted(entry, value)))).kind != "unknown":
         return replace(p, label=f"{p.label} (where {routine}() is entered)")
+    if len(entry) == 1:
+        return next(iter(_entry_shifted(entry, value)))
     unknowns = sorted((p for p in entry if p.kind == "unknown"), key=_order)
     if unknowns:
         return unknowns[0]
@@ -1012,7 +1074,7 @@ def decide(motion: Motion, state: State, entry: frozenset, routine: str, first: 
     if flagged:
         return StartInfo(True, point=flagged, from_flag=True, reason=f"named by ;@krlopt start={flagged}",
                          label=flagged)
-    conc = union(*(entry if p.kind == "entry" else {p} for p in state.positions))
+    conc = union(*(_entry_shifted(entry, p) if p.kind == "entry" else {p} for p in state.positions))
     if not conc:
         return StartInfo(False, reason=DEAD)
     ordered = sorted(conc, key=_order)
@@ -1034,7 +1096,7 @@ def decide(motion: Motion, state: State, entry: frozenset, routine: str, first: 
     if len(known) == 1:
         p = known[0]
         return StartInfo(True, point=p.ref or None, literal=p.literal, reason=p.text(), line=p.line,
-                         scope=p.scope, edits=p.edits, label=p.label)
+                         scope=p.scope, edits=p.edits, label=p.label, relative=p.rel)
     return StartInfo(False, reason="paths disagree: " + ", ".join(p.text() for p in known),
                      candidates=candidates)
 

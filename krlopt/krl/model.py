@@ -127,6 +127,27 @@ class StartInfo:
     edits: tuple = ()  # ((field, value), ...) assigned onto ``point`` in code before the move
     label: str | None = None  # how the start is written for people: "XP3", "xP (= XST2)", "{A1 0,...}"
     causes: tuple = ()  # every krl.causes.Cause on the paths to the move when not known
+    relative: tuple = ()  # flow.Shift steps: relative moves from ``point``/``literal`` to the start
+
+
+@dataclass(frozen=True)
+class Shift:
+    """One relative move (``PTP_REL``, ``LIN_REL``, ...) applied onto a known position: the
+    offset (a literal, or a point name looked up in ``scope``), the frame of a Cartesian offset
+    ("BASE" or "TOOL"), and the motion statement's ``line`` in the module ``module``."""
+
+    line: int
+    module: str
+    frame: str = "BASE"
+    literal: Aggregate | None = field(default=None, compare=False)
+    literal_key: str = ""  # the literal's canonical text (its identity)
+    point: str | None = None
+    scope: str | None = None
+    edits: tuple = ()
+
+    def text(self) -> str:
+        what = self.point or self.literal_key
+        return f"{what}{' #TOOL' if self.frame == 'TOOL' else ''} (line {self.line})"
 
 
 @dataclass
@@ -163,6 +184,7 @@ class Motion:
     text: str = ""  # statement source text
     target_value: object = None  # flow.Pos when the target variable was assigned in code before
     speed: SpeedInfo | None = None  # the PTP speed the flow analysis follows to it (None: not analysed)
+    rel_frame: str | None = None  # a _REL move's "TOOL" / "BASE" (#TOOL / #BASE written; None: BASE)
 
     @property
     def line(self) -> int:

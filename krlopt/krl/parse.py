@@ -23,6 +23,8 @@ from .model import Aggregate, DatFile, Declaration, Motion, Program, Routine, So
 from .source import read_source
 from .values import ValueBuilder, parse_aggregate
 
+# the frame a relative move's Cartesian offsets are in, written last: LIN_REL {X 10} C_DIS #TOOL
+_REL_FRAME = re.compile(r"[ \t]*#[ \t]*(TOOL|BASE)[ \t]*$", re.I)
 _APPROX = re.compile(r"((?:[ \t]+C_(?:DIS|PTP|VEL|ORI|SPL)\b)+)[ \t]*$", re.I)
 _ROUTINE = re.compile(r"(GLOBAL[ \t]+)?(DEFFCT|DEF)[ \t]+(?:[$\w]+[ \t]+(?=[$\w]+[ \t]*\())?([$\w]+)", re.I)
 _SIMPLE_NAME = re.compile(r"[$A-Za-z_][\w$]*")
@@ -192,6 +194,9 @@ class _SrcWalker:
         args = str(rest) if rest is not None else ""
         end_tok = rest if rest is not None else kw
         stmt = self.span_of_token(Token("X", self.src.text[kw.start_pos:end_tok.end_pos], kw.start_pos))
+        rel_frame = None
+        if kind.endswith("_REL") and (m := _REL_FRAME.search(args)):  # LIN_REL {X 10} C_DIS #TOOL
+            rel_frame, args = m.group(1).upper(), args[:m.start()]
         target, aux, approx, with_clause = split_motion_args(kind, args)
         literal = None
         if target and target.startswith("{"):
@@ -231,6 +236,7 @@ class _SrcWalker:
             routine=routine.name,
             flag=self.comments.flags.pop(block.line - 1, None),
             text=self.src.text[stmt.start:stmt.end],
+            rel_frame=rel_frame,
         )
         routine.motions.append(motion)
         return motion

@@ -95,7 +95,9 @@ def test_start_analysis():
     assert not s[4].known and s[4].candidates == ["XP2", "XP3"]
     assert s[4].reason == "paths disagree: XP2 after line 19, XP3 after line 21"
     assert s[5].known and s[5].from_flag and s[5].point == "XP12" and s[5].line is None
-    assert not s[6].known and s[6].reason == "after a relative move at line 25"
+    # PTP_REL {A1 10} from XP4 (before: "after a relative move at line 25", unknown)
+    assert s[6].known and s[6].point == "XP4" and [r.literal_key for r in s[6].relative] == ["{A1 10}"]
+    assert s[6].label == "XP4 moved by {A1 10} (line 25)"
     assert s[7].known and s[7].point == "XP5"  # the label is reached only by falling through
     assert not s[8].known and s[8].reason.startswith("after CALL foo() at line 29: its source is not in")
     assert not s[9].known and s[9].reason == "first motion of routine helper"
