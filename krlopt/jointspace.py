@@ -37,6 +37,7 @@ class PointContext:
     tool: Frame | None = None
     base: Frame | None = None
     load: Load | None = None
+    problem: str | None = None  # why the tool or base in force is not known (a computed $TOOL = ...)
 
 
 @dataclass
@@ -92,8 +93,10 @@ def axes_of(agg: Aggregate, name: str, where) -> np.ndarray:
     return np.array([_finite(agg.get(k), f"{name}: axis {k}", where) for k in AXIS_KEYS])
 
 
-_ASSIGNMENT = re.compile(r"^\s*\$(TOOL|BASE|LOAD)\s*=\s*(TOOL|BASE|LOAD)_DATA\s*\[\s*(\d+)\s*\]",
+_ASSIGNMENT = re.compile(r"^\s*\$(TOOL|BASE|LOAD)\s*=\s*(TOOL|BASE|LOAD)_DATA\s*\[\s*(\d+)\s*\]\s*$",
                          re.IGNORECASE | re.MULTILINE)
+_FRAME_SET = re.compile(r"^[ \t]*\$(TOOL|BASE|LOAD)[ \t]*=(?!=)[ \t]*(.*?)[ \t]*$",
+                        re.IGNORECASE | re.MULTILINE)
 _VEL_AXIS = re.compile(r"^\s*\$VEL_AXIS\s*\[\s*([1-6])\s*\]\s*=\s*([-+]?\d+(?:\.\d*)?)\s*$",
                        re.IGNORECASE | re.MULTILINE)
 
@@ -114,10 +117,16 @@ def _assigned_frames(program: Program, motion: Motion) -> dict[str, int]:
     Hand-written code selects tool, base and load by assignment instead of an FDAT; the last
     assignment before the motion is the one in force.
     """
-    found: dict[str, int] = {}
-    for match in _ASSIGNMENT.finditer(_code_before(program, motion)):
-        if match.group(1).upper() == match.group(2).upper():
-            found[match.group(1).upper()] = int(match.group(3))
+    found: dict[str, int | str] = {}
+    for match in _FRAME_SET.finditer(_code_before(program, motion)):
+        what, value = match.group(1).upper(), match.group(2).strip()
+        plain = _ASSIGNMENT.match(match.group(0))
+        if plain and plain.group(1).upper() == plain.group(2).upper():
+            found[what] = int(plain.group(3))
+        elif value.upper() == "$NULLFRAME":  # the flange, the robot's base: no frame
+            found[what] = 0
+        else:  # $TOOL = TOOL_DATA[1] : xOffset, $BASE = FRAME_LOCAL: known only on the controller
+            found[what] = value
     return found
 
 
@@ -231,8 +240,13 @@ def motion_context(program: Program, motion: Motion, config: ControllerConfig | 
         load_no = ctx.tool_no
     else:
         assigned = _assigned_frames(program, motion)
-        ctx.tool_no, ctx.base_no = assigned.get("TOOL"), assigned.get("BASE")
-        load_no = assigned.get("LOAD", ctx.tool_no)
+        computed = [f"${k} = {v}" for k in ("TOOL", "BASE") if isinstance(v := assigned.get(k), str)]
+        if computed:
+            ctx.problem = f"{' and '.join(computed)} before it: a frame computed on the controller"
+        ctx.tool_no, ctx.base_no = (v if isinstance(v := assigned.get(k), int) else None
+                                    for k in ("TOOL", "BASE"))
+        load = assigned.get("LOAD", ctx.tool_no)
+        load_no = load if isinstance(load, int) else None
     if config is not None:
         if ctx.tool_no:
             ctx.tool = config.tools.get(ctx.tool_no)
@@ -300,6 +314,8 @@ def resolve_point(
         raise KrlDataError(f"point {label} is of type {type_name}, not an axis or Cartesian point", *where)
     xyzabc = [_finite(agg.get(k), f"{label}: {k}", where) for k in "XYZABC"]
     s, t = agg.number("S"), agg.number("T")
+    if ctx.problem:
+        raise KrlDataError(f"{label}: {ctx.problem}", *where)
     if ctx.tool_no and ctx.tool is None:
         raise KrlDataError(f"{label}: TOOL_DATA[{ctx.tool_no}] is not in $config.dat "
                            "(give --config or put $config.dat in the backup tree)", *where)
@@ -350,9 +366,44 @@ def resolve_start(desc: RobotDescription, program: Program, motion: Motion,
     steps = motion.start.relative
     before = origin_motion(program, motion) if not steps else _shift_motion(program, steps[0], motion)
     ctx = motion_context(program, before if before is not None else motion, config)
-    point = resolve_point(desc, program, motion.start.point, motion.start.literal, ctx, motion=motion,
-                          scope=motion.start.scope, edits=motion.start.edits)
+    if motion.start.composed:
+        literal = compose_operands(program, motion.start.composed, _where(program, None, motion))
+        point = resolve_point(desc, program, None, literal, ctx, motion=motion)
+    else:
+        point = resolve_point(desc, program, motion.start.point, motion.start.literal, ctx, motion=motion,
+                              scope=motion.start.scope, edits=motion.start.edits)
     return apply_shifts(desc, program, point, steps, config, motion) if steps else point
+
+
+def compose_operands(program: Program, operands, where) -> Aggregate:
+    """The pose of a geometric expression ``A : B : ...`` of constants (krl.model.Operand):
+    the frames composed left to right (``$NULLFRAME`` is the identity), with the Status and
+    Turn of the rightmost operand that gives them (none: a FRAME, whose IK needs a near
+    position). Raises KrlDataError for an operand not declared or not a Cartesian frame."""
+    from .robot.frames import compose, frame_to_matrix, matrix_to_frame
+
+    matrices, status = [], None
+    for op in operands:
+        if op.literal is None and op.point is None:  # $NULLFRAME
+            continue
+        agg = op.literal
+        if agg is None:
+            decl = find_point(program, op.point, op.scope)
+            if decl is None or not isinstance(decl.value, Aggregate):
+                raise KrlDataError(f"{op.point} in the frame expression is not a declared frame", *where)
+            agg = decl.value
+        if op.edits:
+            agg = with_edits(agg, op.edits, None)
+        if any(agg.get(k) is not None for k in AXIS_KEYS):
+            raise KrlDataError(f"{op.text} in the frame expression is an axis point, not a frame", *where)
+        values = [_finite(agg.get(k, 0.0), f"{op.text}: {k}", where) for k in "XYZABC"]
+        matrices.append(frame_to_matrix(values))
+        if agg.number("S") is not None and agg.number("T") is not None:
+            status = (int(agg.number("S")), int(agg.number("T")))
+    fields = dict(zip("XYZABC", matrix_to_frame(compose(*matrices)), strict=True))
+    if status is not None:
+        fields.update(S=status[0], T=status[1])
+    return Aggregate(fields, "E6POS" if status is not None else "FRAME")
 
 
 def _shift_motion(program: Program, step, motion: Motion) -> Motion:
@@ -404,6 +455,8 @@ def apply_shifts(desc: RobotDescription, program: Program, point: JointPoint, st
                 raise KrlDataError(str(exc), *where) from None
             continue
         ctx = motion_context(program, rel, config)
+        if ctx.problem:
+            raise KrlDataError(f"{label}: {ctx.problem}", *where)
         if ctx.tool_no and ctx.tool is None or ctx.base_no and ctx.base is None:
             raise KrlDataError(f"{label}: TOOL_DATA[{ctx.tool_no}] or BASE_DATA[{ctx.base_no}] is not in "
                                "$config.dat", *where)
@@ -441,6 +494,9 @@ def resolve_end(desc: RobotDescription, program: Program, motion: Motion,
     ctx = motion_context(program, motion, config)
     value = motion.target_value
     if isinstance(value, Pos):
+        if value.kind == "composed":
+            literal = compose_operands(program, value.ops, _where(program, None, motion))
+            return resolve_point(desc, program, None, literal, ctx, near=near, motion=motion), ctx
         if value.kind not in ("point", "literal"):
             raise KrlDataError(f"target {motion.target}: {value.text()}", *_where(program, None, motion))
         if value.rel:  # a relative move: where the robot was, moved by it (and those before)

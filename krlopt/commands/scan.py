@@ -46,6 +46,8 @@ def end_of(program: Program, motion: Motion) -> tuple[bool, str | None, str | No
     if isinstance(value, Pos):  # the target variable is assigned in code before the move
         if value.kind == "literal":
             return _end_of_aggregate(value.literal, f"{motion.target} (= {value.label})")
+        if value.kind == "composed":  # A : B of constants: a Cartesian pose
+            return True, "via IK", None
         if value.kind != "point":
             return False, None, f"target {motion.target}: {value.text()}"
         decl = find_point(program, value.ref, value.scope)

@@ -34,8 +34,8 @@ from ..resources import grammar_path
 from .causes import Armed, Cause, Kind
 from .cfg import Cfg, build_cfg, called_in, words
 from .hints import apply_move_facts
-from .model import Aggregate, Motion, Program, Routine, Shift, SpeedInfo, StartInfo
-from .values import parse_aggregate
+from .model import Aggregate, Motion, Operand, Program, Routine, Shift, SpeedInfo, StartInfo
+from .values import parse_aggregate, split_top
 
 _SIMPLE = re.compile(r"[$A-Za-z_][\w$]*")
 _INDEXED = re.compile(r"([$A-Za-z_][\w$]*)\s*\[\s*(\d+(?:\s*,\s*\d+)*)\s*\]")
@@ -51,6 +51,7 @@ _BAS_VALUE = re.compile(r"BAS\s*\(\s*#\s*\w+\s*,\s*(.*?)\s*\)\s*$", re.I)
 _VEL_AXIS = re.compile(r"\$VEL_AXIS\s*\[\s*([1-6])\s*\]\s*=\s*(.+?)\s*$", re.I)
 # targets that are the robot's current position: the move goes nowhere
 CURRENT = {"$AXIS_ACT", "$POS_ACT", "$AXIS_ACT_MES", "$POS_ACT_MES", "$AXIS_ACT_MEAS", "$POS_ACT_MEAS"}
+NULLFRAME = "$NULLFRAME"  # the frame {X 0, Y 0, Z 0, A 0, B 0, C 0}: a constant, not the controller's
 # in an interrupt handler: where the robot was interrupted (a move there returns)
 RETURNING = {"$AXIS_INT", "$POS_INT", "$AXIS_RET", "$POS_RET"}
 # bound of every fixpoint (a routine's states, the entries across call sites); the lattices
@@ -93,7 +94,7 @@ def non_moving_statements() -> frozenset:
 class Pos:
     """A position the robot can be at; identity is (kind, key, scope, edits, cause)."""
 
-    kind: str  # "point" | "literal" | "entry" | "unknown"
+    kind: str  # "point" | "literal" | "composed" | "entry" | "unknown"
     key: str  # upper-case data name ("XP1", "P[3]") or canonical literal text ("" when unknown)
     scope: str | None = None  # module id whose data declares the point; None: global / $config.dat
     edits: tuple = ()  # ((FIELD, value), ...) assigned onto the point before
@@ -104,6 +105,7 @@ class Pos:
     literal: Aggregate | None = field(default=None, compare=False)
     cause: Cause | None = None  # why it is not known (kind "unknown")
     rel: tuple = ()  # model.Shift: relative moves from this point (or the entry) to the position
+    ops: tuple = ()  # model.Operand of a "composed" position: the frame expression A : B of constants
 
     def text(self) -> str:
         return self.cause.text() if self.kind == "unknown" else f"{self.label} {self.where}".strip()
@@ -525,6 +527,39 @@ class Engine:
         p = self.point(mod, m.target, key)
         return Shift(m.line, mod.id, frame, point=m.target, scope=p.scope)
 
+    def composition(self, mod: Module, text: str, line: int, env) -> Pos | None:
+        """A geometric expression ``A : B : ...`` whose every operand is a constant ($NULLFRAME,
+        a literal, a point or a constant-indexed one such as BASE_DATA[1], or a variable
+        assigned one): a "composed" position; None when an operand is computed at run time."""
+        parts = [p.strip() for p in split_top(text, ":")]
+        if not parts or any(not p for p in parts):
+            return None
+        env = dict(env)
+        ops = []
+        for part in parts:
+            key = _target_key(part)
+            if part.startswith("{"):
+                try:
+                    agg = parse_aggregate(part, "")
+                except KrlError:
+                    return None
+                ops.append(Operand(literal_key(agg), literal=agg))
+            elif key == NULLFRAME:
+                ops.append(Operand(NULLFRAME))
+            elif key is None or key.startswith("$"):
+                return None
+            elif (val := env.get(key)) is not None:
+                if val.kind == "literal":
+                    ops.append(Operand(val.key, literal=val.literal, edits=val.edits))
+                elif val.kind == "point":
+                    ops.append(Operand(val.key, val.ref, val.scope, edits=val.edits))
+                else:
+                    return None
+            else:
+                ops.append(Operand(key, part, self.point(mod, part, key).scope))
+        label = " : ".join(parts)
+        return Pos("composed", ":".join(op.text for op in ops), ops=tuple(ops), label=label)
+
     def relative(self, mod: Module, m: Motion, state: State) -> frozenset:
         """The positions after a relative move: each position before, moved by its offset."""
         step = self.offset(mod, m, state)
@@ -545,7 +580,11 @@ class Engine:
             return Pos("literal", key, ref="", label=key, line=line, where=f"after line {line}",
                        literal=m.target_literal), None
         key = _target_key(m.target or "")
-        if key is None:
+        if key is None or key == NULLFRAME:
+            composed = self.composition(mod, m.target or "", line, state.env)
+            if composed is not None:
+                pos = replace(composed, line=line, where=f"after line {line}")
+                return pos, pos
             return unknown(Kind.EXPRESSION_TARGET, m.target, line), None
         if key in CURRENT:
             return None, None
@@ -828,7 +867,9 @@ class Engine:
             key = literal_key(agg)
             return Pos("literal", key, label=key, line=line, where=f"assigned at line {line}", literal=agg)
         key = _target_key(rhs)
-        if key is None:
+        if key is None or key == NULLFRAME:
+            if (composed := self.composition(mod, rhs, line, env)) is not None:
+                return replace(composed, line=line, where=f"assigned at line {line}")
             return unknown(Kind.COMPUTED, name, line, detail=rhs)
         if key in env:
             return env[key]
@@ -1096,7 +1137,7 @@ def decide(motion: Motion, state: State, entry: frozenset, routine: str, first: 
     if len(known) == 1:
         p = known[0]
         return StartInfo(True, point=p.ref or None, literal=p.literal, reason=p.text(), line=p.line,
-                         scope=p.scope, edits=p.edits, label=p.label, relative=p.rel)
+                         scope=p.scope, edits=p.edits, label=p.label, relative=p.rel, composed=p.ops)
     return StartInfo(False, reason="paths disagree: " + ", ".join(p.text() for p in known),
                      candidates=candidates)
 

@@ -127,7 +127,20 @@ class StartInfo:
     edits: tuple = ()  # ((field, value), ...) assigned onto ``point`` in code before the move
     label: str | None = None  # how the start is written for people: "XP3", "xP (= XST2)", "{A1 0,...}"
     causes: tuple = ()  # every krl.causes.Cause on the paths to the move when not known
-    relative: tuple = ()  # flow.Shift steps: relative moves from ``point``/``literal`` to the start
+    relative: tuple = ()  # model.Shift steps: relative moves from ``point``/``literal`` to the start
+    composed: tuple = ()  # model.Operand: a frame expression ``A : B`` of constants the start is at
+
+
+@dataclass(frozen=True)
+class Operand:
+    """One operand of a geometric expression ``A : B : ...`` (frames composed left to right):
+    ``$NULLFRAME``, a literal aggregate, or a point name looked up in ``scope``."""
+
+    text: str  # canonical: "$NULLFRAME", "{X 10}", "BASE_DATA[1]", "XP1"
+    point: str | None = None  # the name as written (None: a literal or $NULLFRAME)
+    scope: str | None = None
+    literal: Aggregate | None = field(default=None, compare=False)
+    edits: tuple = ()
 
 
 @dataclass(frozen=True)

@@ -22,6 +22,7 @@ from .grammar import caret_context, parser, syntax_error
 from .model import Aggregate, DatFile, Declaration, Motion, Program, Routine, SourceFile, Span
 from .source import read_source
 from .values import ValueBuilder, parse_aggregate
+from .values import split_top as _split_top
 
 # the frame a relative move's Cartesian offsets are in, written last: LIN_REL {X 10} C_DIS #TOOL
 _REL_FRAME = re.compile(r"[ \t]*#[ \t]*(TOOL|BASE)[ \t]*$", re.I)
@@ -54,25 +55,6 @@ def _source(source_or_path, encoding: str | None = None) -> SourceFile:
 
 
 # ---- top-level splitting of motion arguments -------------------------------------------------
-
-def _split_top(text: str, sep: str = ",") -> list[str]:
-    """Split at ``sep`` outside brackets, braces, parentheses and strings."""
-    parts, depth, start, in_str = [], 0, 0, False
-    for i, ch in enumerate(text):
-        if ch == '"':
-            in_str = not in_str
-        elif in_str:
-            continue
-        elif ch in "([{":
-            depth += 1
-        elif ch in ")]}":
-            depth -= 1
-        elif ch == sep and depth == 0:
-            parts.append(text[start:i])
-            start = i + 1
-    parts.append(text[start:])
-    return parts
-
 
 def _find_with(text: str) -> int:
     """Offset of a top-level ``WITH`` keyword in motion arguments, or -1."""

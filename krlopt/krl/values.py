@@ -73,6 +73,26 @@ class ValueBuilder(Transformer):
         return Aggregate(pairs, type_name, span)
 
 
+def split_top(text: str, sep: str = ",") -> list[str]:
+    """Split KRL text at ``sep`` outside brackets, braces, parentheses and strings (motion
+    arguments at ",", a geometric expression at ":")."""
+    parts, depth, start, in_str = [], 0, 0, False
+    for i, ch in enumerate(text):
+        if ch == '"':
+            in_str = not in_str
+        elif in_str:
+            continue
+        elif ch in "([{":
+            depth += 1
+        elif ch in ")]}":
+            depth -= 1
+        elif ch == sep and depth == 0:
+            parts.append(text[start:i])
+            start = i + 1
+    parts.append(text[start:])
+    return parts
+
+
 def parse_value(text: str, source: str = "<input>"):
     """One KRL literal (aggregate, number, string, enum, bool, bits) -> Python value.
 
@@ -97,4 +117,4 @@ def parse_aggregate(text: str, source: str = "<input>") -> Aggregate:
     return value
 
 
-__all__ = ["parse_aggregate", "parse_value", "ValueBuilder"]
+__all__ = ["parse_aggregate", "parse_value", "split_top", "ValueBuilder"]
