@@ -358,21 +358,62 @@ def origin_motion(program: Program, motion: Motion) -> Motion | None:
 
 
 def resolve_start(desc: RobotDescription, program: Program, motion: Motion,
-                  config: ControllerConfig | None) -> JointPoint:
+                  config: ControllerConfig | None, _chain: int = 0) -> JointPoint:
     """Where ``motion`` starts (the flow analysis' start point), in joint space; after relative
-    moves, the point they start from moved by each of them (:func:`apply_shifts`)."""
-    if not motion.start.known:
-        raise KrlDataError(f"start not known ({motion.start.reason})", *_where(program, None, motion))
-    steps = motion.start.relative
+    moves, the point they start from moved by each of them (:func:`apply_shifts`). A Cartesian
+    start without Status and Turn is where the motion it comes from ends, resolved near that
+    motion's own start as :func:`resolve_move` resolves its end (up to :data:`MAX_CHAIN` back)."""
+    info = motion.start
+    if not info.known:
+        raise KrlDataError(f"start not known ({info.reason})", *_where(program, None, motion))
+    steps = info.relative
     before = origin_motion(program, motion) if not steps else _shift_motion(program, steps[0], motion)
     ctx = motion_context(program, before if before is not None else motion, config)
-    if motion.start.composed:
-        literal = compose_operands(program, motion.start.composed, _where(program, None, motion))
-        point = resolve_point(desc, program, None, literal, ctx, motion=motion)
-    else:
-        point = resolve_point(desc, program, motion.start.point, motion.start.literal, ctx, motion=motion,
-                              scope=motion.start.scope, edits=motion.start.edits)
+
+    def point_near(near):
+        if info.composed:
+            literal = compose_operands(program, info.composed, _where(program, None, motion))
+            return resolve_point(desc, program, None, literal, ctx, near=near, motion=motion)
+        return resolve_point(desc, program, info.point, info.literal, ctx, near=near, motion=motion,
+                             scope=info.scope, edits=info.edits)
+
+    try:
+        point = point_near(None)
+    except KrlDataError:
+        chained = (not steps and before is not None and before is not motion and _chain < MAX_CHAIN
+                   and _ends_at(before, info) and _without_status(program, info))
+        if not chained:
+            raise
+        point = point_near(resolve_start(desc, program, before, config, _chain + 1).axes)
     return apply_shifts(desc, program, point, steps, config, motion) if steps else point
+
+
+MAX_CHAIN = 16  # motions followed back to put a start without Status and Turn near a known one
+
+
+def _ends_at(motion: Motion, info) -> bool:
+    """Whether ``motion``'s target is the start ``info`` (a StartInfo) names."""
+    value = motion.target_value
+    if info.composed:
+        return isinstance(value, Pos) and value.ops == info.composed
+    if info.literal is not None:
+        held = value.literal if isinstance(value, Pos) else None
+        return info.literal is motion.target_literal or info.literal is held
+    names = {(motion.target or "").upper()}
+    if isinstance(value, Pos):
+        names.add((value.ref or "").upper())
+    return bool(info.point) and info.point.upper() in names
+
+
+def _without_status(program: Program, info) -> bool:
+    """Whether the start ``info`` names a Cartesian point that gives no Status or no Turn."""
+    if info.composed:
+        return True  # composed: with S and T only when an operand gives them; without, a FRAME
+    agg = info.literal
+    if agg is None and (decl := find_point(program, info.point, info.scope)) is not None:
+        agg = decl.value
+    return (isinstance(agg, Aggregate) and agg.get("A1") is None
+            and (agg.number("S") is None or agg.number("T") is None))
 
 
 def compose_operands(program: Program, operands, where) -> Aggregate:

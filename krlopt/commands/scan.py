@@ -73,12 +73,18 @@ def _end_of_aggregate(agg: Aggregate, what: str):
 
 
 def _joint_space(desc, program, motion, config, start_known, end_known, reasons):
-    """Start/end known in joint space (IK with S/T, tool, base); reasons appended when not."""
+    """Start/end known in joint space (IK with S/T, tool, base); reasons appended when not. The
+    end resolves near the start where the start resolves, as optimize resolves the move
+    (jointspace.resolve_move): a Cartesian target without Status and Turn keeps the start's
+    configuration (before, scan called it ambiguous while optimize took the nearest)."""
     known = {"start": start_known, "end": end_known}
+    near = None
     for what, resolve in (("start", resolve_start), ("end", resolve_end)):
         if known[what]:
             try:
-                resolve(desc, program, motion, config)
+                point = resolve(desc, program, motion, config) if what == "start" else resolve(
+                    desc, program, motion, config, near=near)
+                near = point.axes if what == "start" else near
             except KrlError as exc:
                 known[what] = False
                 reasons.append(f"{what}: {getattr(exc, 'message', str(exc))}")

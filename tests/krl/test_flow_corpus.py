@@ -154,15 +154,18 @@ def test_ranking_per_backup_json_shape(corpus_ranked):
 
 def test_top_five_hints_per_backup_on_the_whole_corpus(corpus_dir, corpus_ranked, tmp_path):
     """#26 done-when on the corpus as one root, the top five hints of each backup written
-    unchanged into one file: 36 of 70 end-known moves have a known start before, 54 (77 %) with
-    them. The goal (80 %) is missed: of the 16 left, 8 ChangeStation moves come from different
-    points on different paths (a SWITCH of stations: no one start) and the others follow a
-    relative move, a target computed at run time, or a move to $AXIS_ACT (a BCO run), or
-    start out of the robot's reach; no entry lifts those."""
+    unchanged into one file: 36 of 70 end-known moves have a known start before, 60 of 75 (80 %)
+    with them (54 of 70 before the flow followed $AXIS_ACT, relative moves and frame
+    expressions, and before scan resolved an end without Status and Turn near its start and
+    a start without them along the motions before it, as optimize does: 5 SobreMesa moves of
+    luciagumbau228__TFG end known now). Of the 15 left, 8 ChangeStation moves come from one of
+    several points after a SWITCH of stations (no one start), the others follow a call without
+    source beyond the top five, a target computed at run time, an RSI run, or start at a point
+    out of the robot's reach."""
     hints = [h for b in corpus_ranked["backups"] for h in [x["hint"] for x in b["blockers"] if x["hint"]][:5]]
     (tmp_path / "krlopt.toml").write_text("\n".join(hints))
     after = scan_paths([corpus_dir], all_ptp=True, hints_path=tmp_path / "krlopt.toml")
     assert _end_known_starts(corpus_ranked) == (70, 36)
     total, known = _end_known_starts(after)
     print(f"\nknown starts with the top five hints per backup: {known} of {total}")
-    assert total == 70 and known >= 55
+    assert (total, known) == (75, 60) and known >= 0.8 * total

@@ -18,6 +18,7 @@ from krlopt.robot.frames import frame_to_matrix, invert, matrix_to_frame
 from krlopt.robot.kinematics import forward_matrix, status_turn
 
 J = np.array([10.0, -80.0, 95.0, 5.0, 30.0, 15.0])  # where the composed target puts the robot
+XP1 = np.array([0.0, -90.0, 90.0, 0.0, 30.0, 0.0])
 TOOL1 = (0.0, 0.0, 200.0, 0.0, 0.0, 0.0)
 BASE2 = (1000.0, 0.0, 600.0, 30.0, 0.0, 0.0)
 
@@ -74,14 +75,18 @@ def test_a_variable_assigned_a_composition_and_nullframe_operands(tmp_path, robo
 
 def test_nullframe_is_the_base_origin_and_without_status_needs_a_near_position(tmp_path, robot):
     """PTP $NULLFRAME in BASE_DATA[3] (the TCP at J): the TCP goes to that base's origin. A
-    FRAME has no Status and Turn: resolved near a position it is J; alone it is ambiguous."""
+    FRAME has no Status and Turn: alone it is ambiguous; near a position (the move's start, as
+    optimize resolves it) it is J, and the next move starts there."""
     program, m, config = _cell(tmp_path, robot, "$TOOL = TOOL_DATA[1]\n$BASE = BASE_DATA[3]\nPTP XP1\n"
                                                "PTP $NULLFRAME\nPTP XP1\n")
     assert m[5].target_value.kind == "composed" and not m[5].start.causes
+    with pytest.raises(KrlError, match="solutions"):
+        resolve_end(robot, program, m[5], config)
     end, _ = resolve_end(robot, program, m[5], config, near=J + 3.0)
     np.testing.assert_allclose(end.axes, J, atol=1e-6)
-    with pytest.raises(KrlError, match="solutions"):
-        resolve_start(robot, program, m[6], config)
+    start = resolve_start(robot, program, m[6], config)  # near where PTP $NULLFRAME started (XP1)
+    np.testing.assert_allclose(start.axes, resolve_end(robot, program, m[5], config, near=XP1)[0].axes)
+    np.testing.assert_allclose(start.axes, J, atol=1e-6)
 
 
 def test_an_operand_computed_at_run_time_stays_an_expression(tmp_path, robot):
