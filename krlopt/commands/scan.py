@@ -9,7 +9,7 @@ from pathlib import Path
 import click
 
 from ..errors import KrlError, error_record, where
-from ..jointspace import resolve_end, resolve_start, speed_unknown, vel_percent
+from ..jointspace import MAX_CHAIN, origin_motion, resolve_end, resolve_start, speed_unknown, vel_percent
 from ..krl.blockers import MoveState, rank
 from ..krl.blockers import describe as describe_cause
 from ..krl.config import load_config
@@ -265,10 +265,24 @@ def _blockers(paths, config_path, programs, checks, hints_path, indexes) -> dict
     return {"blockers": out, "resolvable": resolvable, "backups": backups}
 
 
-def _state(m, end_known, end_reason, program, desc, config, suggest, cache: dict,
-           backup: str | None = None) -> MoveState:
+def _start_key(program, m) -> tuple:
+    """What resolving ``m``'s start in joint space depends on: its start and, for a start
+    without Status and Turn, those of the motions it is resolved near (jointspace.MAX_CHAIN)."""
+    out, seen = [], set()
+    while m is not None and id(m) not in seen and len(out) <= MAX_CHAIN:
+        seen.add(id(m))
+        info = m.start
+        out.append((id(m), info.known, info.point, info.label, info.scope, info.edits, info.relative,
+                    info.composed))
+        m = origin_motion(program, m) if info.known and not info.relative else None
+    return tuple(out)
+
+
+def _state(m, program, desc, config, suggest, cache: dict, backup: str | None = None) -> MoveState:
     """One PTP move after a run: resolvable, or every cause blocking its start, speed and end
-    (``backup``: the proposed entries name it)."""
+    (``backup``: the proposed entries name it). Start and end are put into joint space as scan
+    does (the end near the start), again after each run: an end without Status and Turn is known
+    once its start is."""
     def describe(cause, suggest):
         key, text, hint = describe_cause(cause, suggest)
         return key, text, _scope(hint, backup)
@@ -276,24 +290,34 @@ def _state(m, end_known, end_reason, program, desc, config, suggest, cache: dict
     causes = [describe(c, suggest) for c in (m.start.causes if not m.start.known else ())]
     if not m.start.known and not m.start.causes:
         causes.append((("start", m.start.reason.split(":")[0]), m.start.reason, None))
+    axes = None
     if m.start.known:
-        key = (id(m), m.start.point, m.start.label, m.start.scope, m.start.edits)
+        key = _start_key(program, m)
         if key not in cache:
             try:
-                resolve_start(desc, program, m, config)
-                cache[key] = None
+                cache[key] = (resolve_start(desc, program, m, config).axes, None)
             except KrlError as exc:
-                cache[key] = f"start: {getattr(exc, 'message', str(exc))}"
-        if cache[key]:
-            causes.append((("start in joint space", cache[key]), cache[key], None))
+                cache[key] = (None, f"start: {getattr(exc, 'message', str(exc))}")
+        axes, why = cache[key]
+        if why:
+            causes.append((("start in joint space", why), why, None))
     if speed_unknown(m) is not None:
         causes += [describe(c, suggest) for c in m.speed.causes] or [(("speed", m.speed.reason),
                                                                     m.speed.reason, None)]
-    start_known = m.start.known and not (m.start.known and cache.get(
-        (id(m), m.start.point, m.start.label, m.start.scope, m.start.edits)))
+    end_known, _, end_reason = end_of(program, m)
+    end_why = f"end: {end_reason}"
+    if end_known:
+        key = ("end", id(m), m.target_value, None if axes is None else tuple(axes))
+        if key not in cache:
+            try:
+                resolve_end(desc, program, m, config, near=axes)
+                cache[key] = None
+            except KrlError as exc:
+                cache[key] = f"end: {getattr(exc, 'message', str(exc))}"
+        end_known, end_why = cache[key] is None, cache[key]
     if not end_known:
-        causes.append((("end", end_reason), end_reason, None))
-    return MoveState(not causes, causes, bool(end_known and start_known))
+        causes.append((("end", end_why), end_why, None))
+    return MoveState(not causes, causes, bool(end_known and axes is not None))
 
 
 def _scope(hint: str | None, backup: str | None) -> str | None:
@@ -334,7 +358,7 @@ def backup_blockers(root, config_path, programs, checks, hints_path, indexes) ->
             else:
                 tree = build_tree([unit], config_path, programs, hints)
             suggest = _start_proposals(tree, [c[2] for c in mine])
-            return [_state(c[2], c[3], c[4], c[1], c[5], c[6], suggest, cache, label) for c in mine]
+            return [_state(c[2], c[1], c[5], c[6], suggest, cache, label) for c in mine]
 
         ranked, before = rank(run, own)
         out.append({"backup": label, "folder": str(unit), "resolvable": before,

@@ -65,3 +65,19 @@ def test_corpus_sobremesa_moves_resolve(corpus_dir, tmp_path):
     rows = {m["line"]: m for p in doc["programs"] if p["src"] and p["src"].endswith("Recoger.src")
             for m in p["motions"]}
     assert all(rows[line]["start_known"] and rows[line]["end_known"] for line in (6, 27, 28, 34, 56))
+
+
+def test_the_ranking_counts_an_end_known_once_its_start_is(tmp_path):
+    """The first move of main() goes to XC1 (no Status and Turn): its end is known only once
+    the entry is. The ranking re-resolves ends on each re-run, so the entry's hint unlocks both
+    moves (before: the end was resolved once, without the hints, and it unlocked one)."""
+    desc = _cell(tmp_path)
+    (tmp_path / "prog.src").write_text("DEF prog( )\nPTP XC1\nPTP XP1\nEND\n")
+    (tmp_path / "$config.dat").write_text("DEFDAT $CONFIG\nDECL E6AXIS XHOME={A1 0,A2 -90,A3 90,A4 0,A5 30,"
+                                          "A6 0}\nENDDAT\n")
+    doc = scan_paths([tmp_path], all_ptp=True, blockers=True)
+    first = doc["blockers"][0]
+    assert first["hint"] == '[[start]]\nroutine = "prog"\npoint = "XHOME"\n' and first["unlocks_after"] == 2
+    (tmp_path / "krlopt.toml").write_text(first["hint"])
+    rows = [m for m in scan_paths([tmp_path], all_ptp=True)["programs"][0]["motions"]]
+    assert all(m["start_known"] and m["end_known"] for m in rows) and desc is not None
