@@ -242,7 +242,7 @@ def _single_end(tree, name: str) -> str | None:
     ends = set()
     for rid, summary in tree.flow.summaries.items():
         if rid.rsplit("::", 1)[-1] == name.upper():
-            ends |= {(p.kind, p.ref or p.key, p.edits) for p in summary}
+            ends |= {(p.kind, p.ref or p.key, p.edits + p.rel) for p in summary}  # edited, moved: not it
     [(kind, point, edits)] = ends if len(ends) == 1 else [(None, None, None)]
     if kind == "literal" and not edits and all(f"A{i} " in point for i in range(1, 7)):
         return point  # an axis literal: the [[start]] entry gives it as axes

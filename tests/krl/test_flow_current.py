@@ -117,3 +117,14 @@ def test_corpus_bco_moves_wait_on_the_entry(corpus_dir):
     assert rows[("ros_rsi.src", 69)]["reason"].startswith("first motion of routine RSI_AxisCorr")
     hint = next(b["hint"] for b in doc["blockers"] if "RSI_AxisCorr() is entered" in b["cause"])
     assert 'axes = "{A1 0,A2 -90,A3 90,A4 0,A5 90,A6 0}"' in hint
+
+
+def test_a_routine_ending_after_a_relative_move_proposes_no_point(tmp_path):
+    """It ends at XP1 moved by {A1 10}, not at XP1: no [[start]] point is proposed from it."""
+    root = tmp_path / "cell"
+    root.mkdir()
+    (root / "cycle.src").write_text("DEF cycle( )\nPTP XP1\nPTP_REL {A1 10}\nEND\n")
+    (root / "cycle.dat").write_text(DAT.replace("MAIN", "CYCLE"))
+    doc = scan_paths([root], all_ptp=True, blockers=True)
+    entry = next(b for b in doc["blockers"] if "cycle() is entered" in b["cause"])
+    assert entry["hint"] is None
