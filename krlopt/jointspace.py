@@ -23,6 +23,9 @@ from .robot.description import RobotDescription
 AXIS_TYPES = {"E6AXIS", "AXIS"}
 CARTESIAN_TYPES = {"E6POS", "POS", "FRAME"}
 AXIS_KEYS = tuple(f"A{i}" for i in range(1, 7))
+# two IK solutions of a Cartesian relative move this close (norm over the axes, deg) to the axes
+# before it: which one the controller takes is not known
+AMBIGUOUS_DEG = 1.0
 
 
 @dataclass
@@ -34,6 +37,7 @@ class PointContext:
     tool: Frame | None = None
     base: Frame | None = None
     load: Load | None = None
+    problem: str | None = None  # why the tool or base in force is not known (a computed $TOOL = ...)
 
 
 @dataclass
@@ -89,8 +93,10 @@ def axes_of(agg: Aggregate, name: str, where) -> np.ndarray:
     return np.array([_finite(agg.get(k), f"{name}: axis {k}", where) for k in AXIS_KEYS])
 
 
-_ASSIGNMENT = re.compile(r"^\s*\$(TOOL|BASE|LOAD)\s*=\s*(TOOL|BASE|LOAD)_DATA\s*\[\s*(\d+)\s*\]",
+_ASSIGNMENT = re.compile(r"^\s*\$(TOOL|BASE|LOAD)\s*=\s*(TOOL|BASE|LOAD)_DATA\s*\[\s*(\d+)\s*\]\s*$",
                          re.IGNORECASE | re.MULTILINE)
+_FRAME_SET = re.compile(r"^[ \t]*\$(TOOL|BASE|LOAD)[ \t]*=(?!=)[ \t]*(.*?)[ \t]*$",
+                        re.IGNORECASE | re.MULTILINE)
 _VEL_AXIS = re.compile(r"^\s*\$VEL_AXIS\s*\[\s*([1-6])\s*\]\s*=\s*([-+]?\d+(?:\.\d*)?)\s*$",
                        re.IGNORECASE | re.MULTILINE)
 
@@ -111,10 +117,16 @@ def _assigned_frames(program: Program, motion: Motion) -> dict[str, int]:
     Hand-written code selects tool, base and load by assignment instead of an FDAT; the last
     assignment before the motion is the one in force.
     """
-    found: dict[str, int] = {}
-    for match in _ASSIGNMENT.finditer(_code_before(program, motion)):
-        if match.group(1).upper() == match.group(2).upper():
-            found[match.group(1).upper()] = int(match.group(3))
+    found: dict[str, int | str] = {}
+    for match in _FRAME_SET.finditer(_code_before(program, motion)):
+        what, value = match.group(1).upper(), match.group(2).strip()
+        plain = _ASSIGNMENT.match(match.group(0))
+        if plain and plain.group(1).upper() == plain.group(2).upper():
+            found[what] = int(plain.group(3))
+        elif value.upper() == "$NULLFRAME":  # the flange, the robot's base: no frame
+            found[what] = 0
+        else:  # $TOOL = TOOL_DATA[1] : xOffset, $BASE = FRAME_LOCAL: known only on the controller
+            found[what] = value
     return found
 
 
@@ -228,8 +240,13 @@ def motion_context(program: Program, motion: Motion, config: ControllerConfig | 
         load_no = ctx.tool_no
     else:
         assigned = _assigned_frames(program, motion)
-        ctx.tool_no, ctx.base_no = assigned.get("TOOL"), assigned.get("BASE")
-        load_no = assigned.get("LOAD", ctx.tool_no)
+        computed = [f"${k} = {v}" for k in ("TOOL", "BASE") if isinstance(v := assigned.get(k), str)]
+        if computed:
+            ctx.problem = f"{' and '.join(computed)} before it: a frame computed on the controller"
+        ctx.tool_no, ctx.base_no = (v if isinstance(v := assigned.get(k), int) else None
+                                    for k in ("TOOL", "BASE"))
+        load = assigned.get("LOAD", ctx.tool_no)
+        load_no = load if isinstance(load, int) else None
     if config is not None:
         if ctx.tool_no:
             ctx.tool = config.tools.get(ctx.tool_no)
@@ -297,6 +314,8 @@ def resolve_point(
         raise KrlDataError(f"point {label} is of type {type_name}, not an axis or Cartesian point", *where)
     xyzabc = [_finite(agg.get(k), f"{label}: {k}", where) for k in "XYZABC"]
     s, t = agg.number("S"), agg.number("T")
+    if ctx.problem:
+        raise KrlDataError(f"{label}: {ctx.problem}", *where)
     if ctx.tool_no and ctx.tool is None:
         raise KrlDataError(f"{label}: TOOL_DATA[{ctx.tool_no}] is not in $config.dat "
                            "(give --config or put $config.dat in the backup tree)", *where)
@@ -339,14 +358,174 @@ def origin_motion(program: Program, motion: Motion) -> Motion | None:
 
 
 def resolve_start(desc: RobotDescription, program: Program, motion: Motion,
-                  config: ControllerConfig | None) -> JointPoint:
-    """Where ``motion`` starts (the flow analysis' start point), in joint space."""
-    if not motion.start.known:
-        raise KrlDataError(f"start not known ({motion.start.reason})", *_where(program, None, motion))
-    before = origin_motion(program, motion)
+                  config: ControllerConfig | None, _chain: int = 0) -> JointPoint:
+    """Where ``motion`` starts (the flow analysis' start point), in joint space; after relative
+    moves, the point they start from moved by each of them (:func:`apply_shifts`). A Cartesian
+    start without Status and Turn is where the motion it comes from ends, resolved near that
+    motion's own start as :func:`resolve_move` resolves its end (up to :data:`MAX_CHAIN` back)."""
+    info = motion.start
+    if not info.known:
+        raise KrlDataError(f"start not known ({info.reason})", *_where(program, None, motion))
+    steps = info.relative
+    before = origin_motion(program, motion) if not steps else _shift_motion(program, steps[0], motion)
     ctx = motion_context(program, before if before is not None else motion, config)
-    return resolve_point(desc, program, motion.start.point, motion.start.literal, ctx, motion=motion,
-                         scope=motion.start.scope, edits=motion.start.edits)
+
+    def point_near(near):
+        if info.composed:
+            literal = compose_operands(program, info.composed, _where(program, None, motion))
+            return resolve_point(desc, program, None, literal, ctx, near=near, motion=motion)
+        return resolve_point(desc, program, info.point, info.literal, ctx, near=near, motion=motion,
+                             scope=info.scope, edits=info.edits)
+
+    try:
+        point = point_near(None)
+    except KrlDataError:
+        chained = (not steps and before is not None and before is not motion and _chain < MAX_CHAIN
+                   and _ends_at(before, info) and _without_status(program, info))
+        if not chained:
+            raise
+        point = point_near(resolve_start(desc, program, before, config, _chain + 1).axes)
+    return apply_shifts(desc, program, point, steps, config, motion) if steps else point
+
+
+MAX_CHAIN = 16  # motions followed back to put a start without Status and Turn near a known one
+
+
+def _ends_at(motion: Motion, info) -> bool:
+    """Whether ``motion``'s target is the start ``info`` (a StartInfo) names."""
+    value = motion.target_value
+    if info.composed:
+        return isinstance(value, Pos) and value.ops == info.composed
+    if info.literal is not None:
+        held = value.literal if isinstance(value, Pos) else None
+        return info.literal is motion.target_literal or info.literal is held
+    names = {(motion.target or "").upper()}
+    if isinstance(value, Pos):
+        names.add((value.ref or "").upper())
+    return bool(info.point) and info.point.upper() in names
+
+
+def _without_status(program: Program, info) -> bool:
+    """Whether the start ``info`` names a Cartesian point that gives no Status or no Turn."""
+    if info.composed:
+        return True  # composed: with S and T only when an operand gives them; without, a FRAME
+    agg = info.literal
+    if agg is None and (decl := find_point(program, info.point, info.scope)) is not None:
+        agg = decl.value
+    return (isinstance(agg, Aggregate) and agg.get("A1") is None
+            and (agg.number("S") is None or agg.number("T") is None))
+
+
+def compose_operands(program: Program, operands, where) -> Aggregate:
+    """The pose of a geometric expression ``A : B : ...`` of constants (krl.model.Operand):
+    the frames composed left to right (``$NULLFRAME`` is the identity), with the Status and
+    Turn of the rightmost operand that gives them (none: a FRAME, whose IK needs a near
+    position). Raises KrlDataError for an operand not declared or not a Cartesian frame."""
+    from .robot.frames import compose, frame_to_matrix, matrix_to_frame
+
+    matrices, status = [], None
+    for op in operands:
+        if op.literal is None and op.point is None:  # $NULLFRAME
+            continue
+        agg = op.literal
+        if agg is None:
+            decl = find_point(program, op.point, op.scope)
+            if decl is None or not isinstance(decl.value, Aggregate):
+                raise KrlDataError(f"{op.point} in the frame expression is not a declared frame", *where)
+            agg = decl.value
+        if op.edits:
+            agg = with_edits(agg, op.edits, None)
+        if any(agg.get(k) is not None for k in AXIS_KEYS):
+            raise KrlDataError(f"{op.text} in the frame expression is an axis point, not a frame", *where)
+        values = [_finite(agg.get(k, 0.0), f"{op.text}: {k}", where) for k in "XYZABC"]
+        matrices.append(frame_to_matrix(values))
+        if agg.number("S") is not None and agg.number("T") is not None:
+            status = (int(agg.number("S")), int(agg.number("T")))
+    fields = dict(zip("XYZABC", matrix_to_frame(compose(*matrices)), strict=True))
+    if status is not None:
+        fields.update(S=status[0], T=status[1])
+    return Aggregate(fields, "E6POS" if status is not None else "FRAME")
+
+
+def _shift_motion(program: Program, step, motion: Motion) -> Motion:
+    """The relative move of ``step`` (a krl.model.Shift) in ``program``; raises when it is in
+    another file (its tool and base are that file's)."""
+    if step.module == module_id(program):
+        found = next((m for m in program.motions if m.line == step.line), None)
+        if found is not None:
+            return found
+    raise KrlDataError(f"the relative move at line {step.line} of {step.module} is in another program: "
+                       "its tool and base are not followed there", *_where(program, None, motion))
+
+
+def apply_shifts(desc: RobotDescription, program: Program, point: JointPoint, steps,
+                 config: ControllerConfig | None, motion: Motion) -> JointPoint:
+    """``point`` moved by relative moves (krl.model.Shift ``steps``), each as the controller
+    runs it: axis offsets ``{A1 10}`` add in joint space; Cartesian ones ``{X 10, C 5}`` move the
+    TCP in the move's BASE (default: the translation added, the rotation about the BASE axes at
+    the TCP) or TOOL (#TOOL: the offset frame after the TCP frame), with the move's tool and
+    base, and keep the configuration: the IK solution with the same Status nearest the axes
+    before. Raises KrlDataError when out of reach, outside the axis ranges, or ambiguous."""
+    from .robot.frames import frame_to_matrix
+    from .robot.kinematics import forward_matrix, inverse_all, status_turn
+
+    axes = np.asarray(point.axes, dtype=float).copy()
+    for step in steps:
+        rel = _shift_motion(program, step, motion)
+        where = _where(program, None, rel)
+        label = f"relative move at line {step.line}"
+        delta = step.literal
+        if delta is None:
+            decl = find_point(program, step.point, step.scope)
+            if decl is None or not isinstance(decl.value, Aggregate):
+                raise KrlDataError(f"{label}: offset {step.point} is not a declared aggregate", *where)
+            delta = decl.value
+        if step.edits:
+            delta = with_edits(delta, step.edits, None)
+        keys = {str(k).upper() for k in delta.fields}
+        if any(delta.number(f"E{i}") for i in range(1, 7)):
+            raise KrlDataError(f"{label}: its offset moves external axes (not followed)", *where)
+        if keys & set(AXIS_KEYS) and keys & set("XYZABC"):
+            raise KrlDataError(f"{label}: offset {delta.fields} mixes axis and Cartesian fields", *where)
+        if keys & set(AXIS_KEYS):
+            for i, key in enumerate(AXIS_KEYS):
+                axes[i] += _finite(delta.get(key, 0.0), f"{label}: {key}", where)
+            try:
+                desc.check_axes(axes, label)
+            except KrlError as exc:
+                raise KrlDataError(str(exc), *where) from None
+            continue
+        ctx = motion_context(program, rel, config)
+        if ctx.problem:
+            raise KrlDataError(f"{label}: {ctx.problem}", *where)
+        if ctx.tool_no and ctx.tool is None or ctx.base_no and ctx.base is None:
+            raise KrlDataError(f"{label}: TOOL_DATA[{ctx.tool_no}] or BASE_DATA[{ctx.base_no}] is not in "
+                               "$config.dat", *where)
+        offset = frame_to_matrix([_finite(delta.get(k, 0.0), f"{label}: {k}", where) for k in "XYZABC"])
+        now = forward_matrix(desc, axes, tool=ctx.tool, base=ctx.base)
+        if step.frame == "TOOL":
+            target = now @ offset
+        else:
+            target = now.copy()
+            target[:3, 3] += offset[:3, 3]
+            target[:3, :3] = offset[:3, :3] @ now[:3, :3]
+        try:
+            found = inverse_all(desc, target, tool=ctx.tool, base=ctx.base, near=axes)
+        except KrlError as exc:
+            raise KrlDataError(f"{label}: {exc}", *where) from None
+        status = status_turn(desc, axes)[0]
+        same = found[status_turn(desc, found)[0] == status] if len(found) else found
+        if len(same) == 0:
+            raise KrlDataError(f"{label}: no solution keeps the configuration (Status {status}) of the "
+                               "position before it", *where)
+        dist = np.linalg.norm(same - axes, axis=1)
+        order = np.argsort(dist, kind="stable")
+        if len(order) > 1 and dist[order[1]] - dist[order[0]] < AMBIGUOUS_DEG:
+            raise KrlDataError(f"{label}: two axis solutions are about as near the position before it "
+                               f"({dist[order[0]]:.1f} and {dist[order[1]]:.1f} deg): the controller's "
+                               "choice is not known", *where)
+        axes = np.asarray(same[order[0]], dtype=float)
+    return JointPoint(axes, point.name, "relative")
 
 
 def resolve_end(desc: RobotDescription, program: Program, motion: Motion,
@@ -356,8 +535,17 @@ def resolve_end(desc: RobotDescription, program: Program, motion: Motion,
     ctx = motion_context(program, motion, config)
     value = motion.target_value
     if isinstance(value, Pos):
+        if value.kind == "composed":
+            literal = compose_operands(program, value.ops, _where(program, None, motion))
+            return resolve_point(desc, program, None, literal, ctx, near=near, motion=motion), ctx
         if value.kind not in ("point", "literal"):
             raise KrlDataError(f"target {motion.target}: {value.text()}", *_where(program, None, motion))
+        if value.rel:  # a relative move: where the robot was, moved by it (and those before)
+            base = _shift_motion(program, value.rel[0], motion)
+            point = resolve_point(desc, program, value.ref or None, value.literal,
+                                  motion_context(program, base, config), motion=motion,
+                                  scope=value.scope, edits=value.edits)
+            return apply_shifts(desc, program, point, value.rel, config, motion), ctx
         return resolve_point(desc, program, value.ref or None, value.literal, ctx, near=near, motion=motion,
                              scope=value.scope, edits=value.edits), ctx
     return resolve_point(desc, program, motion.target, motion.target_literal, ctx, near=near,

@@ -9,7 +9,7 @@ from pathlib import Path
 import click
 
 from ..errors import KrlError, error_record, where
-from ..jointspace import resolve_end, resolve_start, speed_unknown, vel_percent
+from ..jointspace import MAX_CHAIN, origin_motion, resolve_end, resolve_start, speed_unknown, vel_percent
 from ..krl.blockers import MoveState, rank
 from ..krl.blockers import describe as describe_cause
 from ..krl.config import load_config
@@ -32,16 +32,22 @@ FIELDS = ("line", "kind", "target", "flagged", "start_known", "end_known", "end"
 def end_of(program: Program, motion: Motion) -> tuple[bool, str | None, str | None]:
     """(end known, "axis" | "via IK" | None, reason when not known) of a motion's target."""
     literal = motion.target_literal
+    if motion.kind.endswith("_REL"):  # known where the position before it and its offset are
+        value = motion.target_value
+        if isinstance(value, Pos) and value.kind in ("point", "literal") and value.rel:
+            return True, "relative", None
+        why = f": {value.text()}" if isinstance(value, Pos) else ""
+        return False, None, f"relative target{why}"
     if literal is not None:
         return _end_of_aggregate(literal, "literal target")
-    if motion.kind.endswith("_REL"):
-        return False, None, "relative target"
     if not motion.target:
         return False, None, "no target"
     value = motion.target_value
     if isinstance(value, Pos):  # the target variable is assigned in code before the move
         if value.kind == "literal":
             return _end_of_aggregate(value.literal, f"{motion.target} (= {value.label})")
+        if value.kind == "composed":  # A : B of constants: a Cartesian pose
+            return True, "via IK", None
         if value.kind != "point":
             return False, None, f"target {motion.target}: {value.text()}"
         decl = find_point(program, value.ref, value.scope)
@@ -67,12 +73,18 @@ def _end_of_aggregate(agg: Aggregate, what: str):
 
 
 def _joint_space(desc, program, motion, config, start_known, end_known, reasons):
-    """Start/end known in joint space (IK with S/T, tool, base); reasons appended when not."""
+    """Start/end known in joint space (IK with S/T, tool, base); reasons appended when not. The
+    end resolves near the start where the start resolves, as optimize resolves the move
+    (jointspace.resolve_move): a Cartesian target without Status and Turn keeps the start's
+    configuration (before, scan called it ambiguous while optimize took the nearest)."""
     known = {"start": start_known, "end": end_known}
+    near = None
     for what, resolve in (("start", resolve_start), ("end", resolve_end)):
         if known[what]:
             try:
-                resolve(desc, program, motion, config)
+                point = resolve(desc, program, motion, config) if what == "start" else resolve(
+                    desc, program, motion, config, near=near)
+                near = point.axes if what == "start" else near
             except KrlError as exc:
                 known[what] = False
                 reasons.append(f"{what}: {getattr(exc, 'message', str(exc))}")
@@ -223,17 +235,19 @@ def _start_proposals(tree, motions):
 
 
 def _single_end(tree, name: str) -> str | None:
-    """The one named point every routine called ``name`` of the tree ends at (None: several,
-    a literal, or not known)."""
+    """The one position every routine called ``name`` of the tree ends at: a named point, or an
+    axis literal ``{A1 ..,A6 ..}`` (None: several, a Cartesian literal, or not known)."""
     if tree is None:
         return None
     ends = set()
     for rid, summary in tree.flow.summaries.items():
         if rid.rsplit("::", 1)[-1] == name.upper():
-            ends |= {(p.kind, p.ref or p.key) for p in summary}
-    [(kind, point)] = ends if len(ends) == 1 else [(None, None)]
+            ends |= {(p.kind, p.ref or p.key, p.edits + p.rel) for p in summary}  # edited, moved: not it
+    [(kind, point, edits)] = ends if len(ends) == 1 else [(None, None, None)]
+    if kind == "literal" and not edits and all(f"A{i} " in point for i in range(1, 7)):
+        return point  # an axis literal: the [[start]] entry gives it as axes
     declared = set(tree.global_point_names) | {n for names in tree.local_points.values() for n in names}
-    return point if kind == "point" and point.split("[")[0].upper() in declared else None
+    return point if kind == "point" and not edits and point.split("[")[0].upper() in declared else None
 
 
 def _blockers(paths, config_path, programs, checks, hints_path, indexes) -> dict:
@@ -251,10 +265,24 @@ def _blockers(paths, config_path, programs, checks, hints_path, indexes) -> dict
     return {"blockers": out, "resolvable": resolvable, "backups": backups}
 
 
-def _state(m, end_known, end_reason, program, desc, config, suggest, cache: dict,
-           backup: str | None = None) -> MoveState:
+def _start_key(program, m) -> tuple:
+    """What resolving ``m``'s start in joint space depends on: its start and, for a start
+    without Status and Turn, those of the motions it is resolved near (jointspace.MAX_CHAIN)."""
+    out, seen = [], set()
+    while m is not None and id(m) not in seen and len(out) <= MAX_CHAIN:
+        seen.add(id(m))
+        info = m.start
+        out.append((id(m), info.known, info.point, info.label, info.scope, info.edits, info.relative,
+                    info.composed))
+        m = origin_motion(program, m) if info.known and not info.relative else None
+    return tuple(out)
+
+
+def _state(m, program, desc, config, suggest, cache: dict, backup: str | None = None) -> MoveState:
     """One PTP move after a run: resolvable, or every cause blocking its start, speed and end
-    (``backup``: the proposed entries name it)."""
+    (``backup``: the proposed entries name it). Start and end are put into joint space as scan
+    does (the end near the start), again after each run: an end without Status and Turn is known
+    once its start is."""
     def describe(cause, suggest):
         key, text, hint = describe_cause(cause, suggest)
         return key, text, _scope(hint, backup)
@@ -262,24 +290,34 @@ def _state(m, end_known, end_reason, program, desc, config, suggest, cache: dict
     causes = [describe(c, suggest) for c in (m.start.causes if not m.start.known else ())]
     if not m.start.known and not m.start.causes:
         causes.append((("start", m.start.reason.split(":")[0]), m.start.reason, None))
+    axes = None
     if m.start.known:
-        key = (id(m), m.start.point, m.start.label, m.start.scope, m.start.edits)
+        key = _start_key(program, m)
         if key not in cache:
             try:
-                resolve_start(desc, program, m, config)
-                cache[key] = None
+                cache[key] = (resolve_start(desc, program, m, config).axes, None)
             except KrlError as exc:
-                cache[key] = f"start: {getattr(exc, 'message', str(exc))}"
-        if cache[key]:
-            causes.append((("start in joint space", cache[key]), cache[key], None))
+                cache[key] = (None, f"start: {getattr(exc, 'message', str(exc))}")
+        axes, why = cache[key]
+        if why:
+            causes.append((("start in joint space", why), why, None))
     if speed_unknown(m) is not None:
         causes += [describe(c, suggest) for c in m.speed.causes] or [(("speed", m.speed.reason),
                                                                     m.speed.reason, None)]
-    start_known = m.start.known and not (m.start.known and cache.get(
-        (id(m), m.start.point, m.start.label, m.start.scope, m.start.edits)))
+    end_known, _, end_reason = end_of(program, m)
+    end_why = f"end: {end_reason}"
+    if end_known:
+        key = ("end", id(m), m.target_value, None if axes is None else tuple(axes))
+        if key not in cache:
+            try:
+                resolve_end(desc, program, m, config, near=axes)
+                cache[key] = None
+            except KrlError as exc:
+                cache[key] = f"end: {getattr(exc, 'message', str(exc))}"
+        end_known, end_why = cache[key] is None, cache[key]
     if not end_known:
-        causes.append((("end", end_reason), end_reason, None))
-    return MoveState(not causes, causes, bool(end_known and start_known))
+        causes.append((("end", end_why), end_why, None))
+    return MoveState(not causes, causes, bool(end_known and axes is not None))
 
 
 def _scope(hint: str | None, backup: str | None) -> str | None:
@@ -320,7 +358,7 @@ def backup_blockers(root, config_path, programs, checks, hints_path, indexes) ->
             else:
                 tree = build_tree([unit], config_path, programs, hints)
             suggest = _start_proposals(tree, [c[2] for c in mine])
-            return [_state(c[2], c[3], c[4], c[1], c[5], c[6], suggest, cache, label) for c in mine]
+            return [_state(c[2], c[1], c[5], c[6], suggest, cache, label) for c in mine]
 
         ranked, before = rank(run, own)
         out.append({"backup": label, "folder": str(unit), "resolvable": before,
@@ -332,6 +370,8 @@ def start_fields(m: Motion) -> dict:
     """``start_point``, ``start_line`` (None unless known) and ``start_candidates`` of a motion."""
     info = m.start
     point = (info.point or (info.label if info.literal is not None else None)) if info.known else None
+    if info.known and info.relative:  # "XP1 moved by {Z 100} (line 5)": not the point XP1 itself
+        point = info.label
     return {"start_point": point, "start_line": info.line if info.known else None,
             "start_candidates": list(info.candidates)}
 

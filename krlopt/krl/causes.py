@@ -26,6 +26,8 @@ class Kind(Enum):
     VALUE_UNREADABLE = "value unreadable"
     COMPUTED = "computed"
     SYSTEM_VALUE = "system value"
+    CURRENT_UNKNOWN = "current position unknown"  # x = $AXIS_ACT where ``inner`` is why the robot's is
+    CURRENT_DIFFERS = "current position differs"  # x = $AXIS_ACT where paths leave it at different points
     RELATIVE = "relative move"
     EXPRESSION_TARGET = "expression target"
     TARGET_UNKNOWN = "target unknown"  # a move to a variable whose value is ``inner``
@@ -63,7 +65,7 @@ class Cause:
     def root(self) -> Cause:
         """The innermost cause: what has to be settled to lift this one."""
         cause = self
-        while cause.inner is not None and cause.kind in (Kind.AFTER_CALL, Kind.TARGET_UNKNOWN):
+        while cause.inner is not None and cause.kind in _WRAPS:
             cause = cause.inner
         return cause
 
@@ -71,7 +73,24 @@ class Cause:
         return _RENDER[self.kind](self)
 
 
+# kinds that only pass on their ``inner`` cause: lifting that lifts them
+_WRAPS = (Kind.AFTER_CALL, Kind.TARGET_UNKNOWN, Kind.CURRENT_UNKNOWN, Kind.RELATIVE)
 RESUMES_TEXT = "it ends with RESUME"
+
+
+def _relative(c: Cause) -> str:
+    head = f"after a relative move at line {c.line}"
+    if c.detail == "from" and c.inner is not None:
+        return f"{head} from a position not known: {c.inner.text()}"
+    if c.detail == "from several":
+        return f"{head} from positions that differ on the paths before it"
+    if c.detail == "by" and c.inner is not None:
+        return f"{head} by {c.subject}: {c.inner.text()}"
+    if c.detail == "by":
+        return f"{head} by {c.subject}, an offset known only at run time"
+    if c.detail.startswith("more than"):
+        return f"{head}: {c.detail} relative moves one after the other (a loop of them)"
+    return head
 
 
 def _call(c: Cause) -> str:
@@ -98,7 +117,11 @@ _RENDER = {
     Kind.COMPUTED: lambda c: f"{c.subject} is computed at line {c.line} ({c.detail})",
     Kind.SYSTEM_VALUE: lambda c: f"{c.subject} is assigned {c.detail} at line {c.line}: known only on the "
                                  "controller",
-    Kind.RELATIVE: lambda c: f"after a relative move at line {c.line}",
+    Kind.CURRENT_UNKNOWN: lambda c: f"{c.subject} is assigned {c.detail} at line {c.line}, where the robot's "
+                                    f"position is not known: {c.inner.text()}",
+    Kind.CURRENT_DIFFERS: lambda c: f"{c.subject} is assigned {c.detail} at line {c.line}, where the paths "
+                                    "leave the robot at different points",
+    Kind.RELATIVE: lambda c: _relative(c),
     Kind.EXPRESSION_TARGET: lambda c: f"after a move to the expression {c.subject!r} at line {c.line}",
     Kind.TARGET_UNKNOWN: lambda c: f"after a move to {c.subject} at line {c.line}: {c.inner.text()}",
     Kind.SYSTEM_TARGET: lambda c: f"after a move to the system variable {c.subject} at line {c.line}",

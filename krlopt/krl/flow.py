@@ -34,8 +34,8 @@ from ..resources import grammar_path
 from .causes import Armed, Cause, Kind
 from .cfg import Cfg, build_cfg, called_in, words
 from .hints import apply_move_facts
-from .model import Aggregate, Motion, Program, Routine, SpeedInfo, StartInfo
-from .values import parse_aggregate
+from .model import Aggregate, Motion, Operand, Program, Routine, Shift, SpeedInfo, StartInfo
+from .values import parse_aggregate, split_top
 
 _SIMPLE = re.compile(r"[$A-Za-z_][\w$]*")
 _INDEXED = re.compile(r"([$A-Za-z_][\w$]*)\s*\[\s*(\d+(?:\s*,\s*\d+)*)\s*\]")
@@ -50,13 +50,15 @@ _BAS_ARG = re.compile(r"BAS\s*\(\s*#\s*(\w+)", re.I)
 _BAS_VALUE = re.compile(r"BAS\s*\(\s*#\s*\w+\s*,\s*(.*?)\s*\)\s*$", re.I)
 _VEL_AXIS = re.compile(r"\$VEL_AXIS\s*\[\s*([1-6])\s*\]\s*=\s*(.+?)\s*$", re.I)
 # targets that are the robot's current position: the move goes nowhere
-CURRENT = {"$AXIS_ACT", "$POS_ACT", "$AXIS_ACT_MES", "$POS_ACT_MES"}
+CURRENT = {"$AXIS_ACT", "$POS_ACT", "$AXIS_ACT_MES", "$POS_ACT_MES", "$AXIS_ACT_MEAS", "$POS_ACT_MEAS"}
+NULLFRAME = "$NULLFRAME"  # the frame {X 0, Y 0, Z 0, A 0, B 0, C 0}: a constant, not the controller's
 # in an interrupt handler: where the robot was interrupted (a move there returns)
 RETURNING = {"$AXIS_INT", "$POS_INT", "$AXIS_RET", "$POS_RET"}
 # bound of every fixpoint (a routine's states, the entries across call sites); the lattices
 # are finite, so it is a safety net: what has not settled by then is unknown (Kind.NO_FIXPOINT)
 MAX_PASSES = 200  # of one routine's states
 MAX_ENTRY_PASSES = 200  # of the entries over all call sites
+MAX_SHIFTS = 8  # relative moves followed one after the other from a known position (a loop of them: unknown)
 DEAD = ("no path from the start of the routine reaches this motion (dead code after a GOTO, RETURN "
         "or a LOOP without EXIT, or after a call that never returns)")
 
@@ -92,7 +94,7 @@ def non_moving_statements() -> frozenset:
 class Pos:
     """A position the robot can be at; identity is (kind, key, scope, edits, cause)."""
 
-    kind: str  # "point" | "literal" | "entry" | "unknown"
+    kind: str  # "point" | "literal" | "composed" | "entry" | "unknown"
     key: str  # upper-case data name ("XP1", "P[3]") or canonical literal text ("" when unknown)
     scope: str | None = None  # module id whose data declares the point; None: global / $config.dat
     edits: tuple = ()  # ((FIELD, value), ...) assigned onto the point before
@@ -102,6 +104,8 @@ class Pos:
     where: str = field(default="", compare=False)  # "after line 40", "where pick() ends (...)"
     literal: Aggregate | None = field(default=None, compare=False)
     cause: Cause | None = None  # why it is not known (kind "unknown")
+    rel: tuple = ()  # model.Shift: relative moves from this point (or the entry) to the position
+    ops: tuple = ()  # model.Operand of a "composed" position: the frame expression A : B of constants
 
     def text(self) -> str:
         return self.cause.text() if self.kind == "unknown" else f"{self.label} {self.where}".strip()
@@ -151,6 +155,30 @@ def compose_speeds(speeds: frozenset, before: frozenset, callee: str | None = No
                 out.append({Pos("literal", PARTIAL, edits=axes, line=p.line, where=where) if still_partial
                             else speed(axes, p.line, where)})
     return union(*out)
+
+
+def shifted(p: Pos, steps: tuple, where: str | None = None) -> Pos:
+    """``p`` moved on by relative moves (model.Shift ``steps``); unknown stays unknown, saying
+    after which relative move. ENTRY with steps: the routine's entry moved by them."""
+    if not steps:
+        return p
+    if p.kind == "unknown":  # wrapped once: a loop of relative moves must not nest it further
+        if p.cause.kind is Kind.RELATIVE:
+            return p
+        return unknown(Kind.RELATIVE, line=steps[0].line, detail="from", inner=p.cause)
+    if len(p.rel) + len(steps) > MAX_SHIFTS:  # a loop of relative moves: the lattice must stay finite
+        return unknown(Kind.RELATIVE, line=steps[-1].line, detail=f"more than {MAX_SHIFTS}")
+    moves = ", ".join(step.text() for step in steps)
+    label = f"{p.label}, {moves}" if p.rel else f"{p.label} moved by {moves}".strip()
+    return replace(p, rel=p.rel + tuple(steps), label=label, line=steps[-1].line,
+                   where=where if where is not None else f"after line {steps[-1].line}")
+
+
+def _entry_shifted(entry: frozenset, p: Pos) -> frozenset:
+    """The positions an ENTRY ``p`` stands for (the routine's ``entry``), moved on by its steps."""
+    if not p.rel:
+        return entry
+    return frozenset(shifted(q, p.rel, p.where or None) for q in entry)
 
 
 def unknown(kind: Kind, subject: str = "", line: int | None = None, **more) -> Pos:
@@ -478,17 +506,85 @@ class Engine:
             scope = None
         return Pos("point", key, scope, ref=text, label=text)
 
+    def offset(self, mod: Module, m: Motion, state: State) -> Shift | Pos:
+        """The offset of a relative move as a model.Shift, or an unknown Pos saying why not."""
+        frame = m.rel_frame or "BASE"
+        if m.target_literal is not None:
+            return Shift(m.line, mod.id, frame, literal=m.target_literal,
+                         literal_key=literal_key(m.target_literal))
+        key = _target_key(m.target or "")
+        if key is None or key.startswith("$"):
+            return unknown(Kind.RELATIVE, m.target or "", m.line, detail="by")
+        val = dict(state.env).get(key)
+        if val is None and "[" in key:
+            val = dict(state.env).get(key.split("[")[0] + "[]")
+        if val is not None and val.kind == "literal":
+            return Shift(m.line, mod.id, frame, literal=val.literal, literal_key=val.key, edits=val.edits)
+        if val is not None and val.kind == "point":
+            return Shift(m.line, mod.id, frame, point=val.ref, scope=val.scope, edits=val.edits)
+        if val is not None:  # assigned a computed value, or where the robot was
+            return unknown(Kind.RELATIVE, m.target, m.line, detail="by", inner=val.cause)
+        p = self.point(mod, m.target, key)
+        return Shift(m.line, mod.id, frame, point=m.target, scope=p.scope)
+
+    def composition(self, mod: Module, text: str, line: int, env) -> Pos | None:
+        """A geometric expression ``A : B : ...`` whose every operand is a constant ($NULLFRAME,
+        a literal, a point or a constant-indexed one such as BASE_DATA[1], or a variable
+        assigned one): a "composed" position; None when an operand is computed at run time."""
+        parts = [p.strip() for p in split_top(text, ":")]
+        if not parts or any(not p for p in parts):
+            return None
+        env = dict(env)
+        ops = []
+        for part in parts:
+            key = _target_key(part)
+            if part.startswith("{"):
+                try:
+                    agg = parse_aggregate(part, "")
+                except KrlError:
+                    return None
+                ops.append(Operand(literal_key(agg), literal=agg))
+            elif key == NULLFRAME:
+                ops.append(Operand(NULLFRAME))
+            elif key is None or key.startswith("$"):
+                return None
+            elif (val := env.get(key)) is not None:
+                if val.kind == "literal":
+                    ops.append(Operand(val.key, literal=val.literal, edits=val.edits))
+                elif val.kind == "point":
+                    ops.append(Operand(val.key, val.ref, val.scope, edits=val.edits))
+                else:
+                    return None
+            else:
+                ops.append(Operand(key, part, self.point(mod, part, key).scope))
+        label = " : ".join(parts)
+        return Pos("composed", ":".join(op.text for op in ops), ops=tuple(ops), label=label)
+
+    def relative(self, mod: Module, m: Motion, state: State) -> frozenset:
+        """The positions after a relative move: each position before, moved by its offset."""
+        step = self.offset(mod, m, state)
+        if isinstance(step, Pos):
+            return frozenset({step})
+        return frozenset(shifted(p, (step,)) for p in state.positions)
+
     def target(self, mod: Module, m: Motion, state: State) -> tuple[Pos | None, Pos | None]:
         """(position after the motion or None when it stays, the env value of its target)."""
         line = m.line
         if m.kind.endswith("_REL"):
-            return unknown(Kind.RELATIVE, line=line), None
+            after = self.relative(mod, m, state)
+            if len(after) == 1:
+                return next(iter(after)), next(iter(after))
+            return unknown(Kind.RELATIVE, line=line, detail="from several"), None
         if m.target_literal is not None:
             key = literal_key(m.target_literal)
             return Pos("literal", key, ref="", label=key, line=line, where=f"after line {line}",
                        literal=m.target_literal), None
         key = _target_key(m.target or "")
-        if key is None:
+        if key is None or key == NULLFRAME:
+            composed = self.composition(mod, m.target or "", line, state.env)
+            if composed is not None:
+                pos = replace(composed, line=line, where=f"after line {line}")
+                return pos, pos
             return unknown(Kind.EXPRESSION_TARGET, m.target, line), None
         if key in CURRENT:
             return None, None
@@ -516,6 +612,8 @@ class Engine:
             if s.motion.vel_percent and s.motion.kind in ("PTP", "PTP_REL"):  # SPTP ... WITH: this move only
                 axes = tuple((i, float(s.motion.vel_percent)) for i in range(1, 7))  # its inline form's BAS
                 state = replace(state, speeds=frozenset({speed(axes, s.line, f"set at line {s.line}")}))
+            if s.motion.kind.endswith("_REL"):
+                return replace(state, positions=self.relative(mod, s.motion, state))
             return state if pos is None else replace(state, positions=frozenset({pos}))
         if k == "call":  # functions in its arguments run first
             state = self._functions(mod, s.text[s.text.find("(") + 1:], s.line, state, rid)
@@ -698,7 +796,8 @@ class Engine:
         out = []
         for p in summary:
             if p.kind == "entry":
-                out.append(positions)
+                ends = f"where {callee}() ends (CALL at line {line})"
+                out.append(_entry_shifted(positions, replace(p, where=ends)))
             elif p.kind == "unknown":
                 out.append({unknown(Kind.AFTER_CALL, callee, line, inner=p.cause)})
             else:
@@ -747,7 +846,7 @@ class Engine:
             else:
                 env[name] = unknown(Kind.FIELD_COMPUTED, f"{m.group(1)}.{fld}", line, detail=rhs)
             return replace(state, env=tuple(sorted(env.items())))
-        env[name] = self._value(mod, rhs, line, name, dict(state.env))
+        env[name] = self._value(mod, rhs, line, name, dict(state.env), state.positions)
         return replace(state, env=tuple(sorted(env.items())))
 
     @staticmethod
@@ -759,7 +858,7 @@ class Engine:
         partial = Pos("literal", PARTIAL, edits=((axis, float(rhs)),), line=line, where=f"set at line {line}")
         return compose_speeds(frozenset({partial}), speeds)
 
-    def _value(self, mod, rhs: str, line: int, name: str, env: dict) -> Pos:
+    def _value(self, mod, rhs: str, line: int, name: str, env: dict, positions: frozenset) -> Pos:
         if rhs.startswith("{"):
             try:
                 agg = parse_aggregate(rhs, "")
@@ -768,10 +867,14 @@ class Engine:
             key = literal_key(agg)
             return Pos("literal", key, label=key, line=line, where=f"assigned at line {line}", literal=agg)
         key = _target_key(rhs)
-        if key is None:
+        if key is None or key == NULLFRAME:
+            if (composed := self.composition(mod, rhs, line, env)) is not None:
+                return replace(composed, line=line, where=f"assigned at line {line}")
             return unknown(Kind.COMPUTED, name, line, detail=rhs)
         if key in env:
             return env[key]
+        if key in CURRENT:
+            return _current(positions, name, rhs, line)
         if key.startswith("$"):
             return unknown(Kind.SYSTEM_VALUE, name, line, detail=rhs)
         return replace(self.point(mod, rhs, key), line=line, where=f"assigned at line {line}")
@@ -932,7 +1035,7 @@ class Engine:
         out = []
         for p in positions:
             if p.kind == "entry":
-                out.append(entry)
+                out.append(_entry_shifted(entry, p))
             elif p.kind == "unknown":
                 out.append({p})
             else:
@@ -953,30 +1056,66 @@ class Engine:
                     motion.start = StartInfo(False, reason=DEAD)
                     continue
                 _, value = self.target(mod, motion, state)
-                motion.target_value = value
-                motion.start = decide(motion, state, entry, routine.name)
+                motion.target_value = _at_entry(value, entry, routine.name)
+                motion.start = decide(motion, state, entry, routine.name, first=motion is routine.motions[0])
                 motion.speed = decide_speed(state.speeds, speed_entry)
 
 
-def _entry_text(cause: Cause, state: State, routine: str) -> str:
-    """An unknown entry, said from the motion's routine."""
+def _current(positions: frozenset, name: str, rhs: str, line: int) -> Pos:
+    """The value of ``name = $AXIS_ACT`` (or $POS_ACT): where the robot is at that line, the one
+    position every path leaves it at (ENTRY: where the routine was entered)."""
+    ordered = sorted(positions, key=_order)
+    if len(ordered) == 1:
+        p = ordered[0]
+        if p.kind == "unknown":
+            return unknown(Kind.CURRENT_UNKNOWN, name, line, detail=rhs, inner=p.cause)
+        label = f"{rhs} at line {line}" if p.kind == "entry" else p.label
+        return replace(p, label=label, line=line, where=f"assigned {rhs} at line {line}"
+                       + (f" ({p.text()})" if p.kind != "entry" else ""))
+    unknowns = [p for p in ordered if p.kind == "unknown"]
+    if unknowns:  # the first path's cause: lifting it shows the others
+        return unknown(Kind.CURRENT_UNKNOWN, name, line, detail=rhs, inner=unknowns[0].cause)
+    return unknown(Kind.CURRENT_DIFFERS, name, line, detail=rhs)
+
+
+def _at_entry(value: Pos | None, entry: frozenset, routine: str) -> Pos | None:
+    """A target variable's value where it is ENTRY (``x = $AXIS_ACT`` before any motion): the
+    one position the routine is entered at, else unknown with why."""
+    if value is None or value.kind != "entry":
+        return value
+    if len(entry) == 1 and (p := next(iter(_entry_shifted(entry, value)))).kind != "unknown":
+        return replace(p, label=f"{p.label} (where {routine}() is entered)")
+    if len(entry) == 1:
+        return next(iter(_entry_shifted(entry, value)))
+    unknowns = sorted((p for p in entry if p.kind == "unknown"), key=_order)
+    if unknowns:
+        return unknowns[0]
+    return unknown(Kind.CURRENT_DIFFERS, value.label, value.line, detail="its entry")
+
+
+def _entry_text(cause: Cause, state: State, routine: str, first: bool = True) -> str:
+    """An unknown entry, said from the motion's routine (``first``: no motion is before it in
+    the routine's text)."""
     name = cause.subject
     if name != routine:
         return (f"reached from the start of {name}() without a motion, and no call in the tree says "
                 f"where the robot is when {name}() starts")
     if state.positions == frozenset({ENTRY}):
-        return f"first motion of routine {name}"
+        if first:
+            return f"first motion of routine {name}"
+        return (f"the robot is where routine {name} was entered: no motion on the paths before it moves "
+                "it away")
     return f"a path from the start of routine {name} reaches it without a motion"
 
 
-def decide(motion: Motion, state: State, entry: frozenset, routine: str) -> StartInfo:
+def decide(motion: Motion, state: State, entry: frozenset, routine: str, first: bool = True) -> StartInfo:
     """The StartInfo of ``motion`` from its in-state; never guesses between disagreeing paths.
     ``causes`` holds every cause on the paths to it (each armed interrupt, each unknown)."""
     flagged = motion.flag.options.get("start") if motion.flag else None
     if flagged:
         return StartInfo(True, point=flagged, from_flag=True, reason=f"named by ;@krlopt start={flagged}",
                          label=flagged)
-    conc = union(*(entry if p.kind == "entry" else {p} for p in state.positions))
+    conc = union(*(_entry_shifted(entry, p) if p.kind == "entry" else {p} for p in state.positions))
     if not conc:
         return StartInfo(False, reason=DEAD)
     ordered = sorted(conc, key=_order)
@@ -989,7 +1128,7 @@ def decide(motion: Motion, state: State, entry: frozenset, routine: str) -> Star
         return StartInfo(False, candidates=candidates if len(known) > 1 else [], reason=armed[0].text(),
                          causes=causes)
     if unknowns:
-        reasons = [_entry_text(p.cause, state, routine) if p.cause.kind is Kind.ENTRY else p.text()
+        reasons = [_entry_text(p.cause, state, routine, first) if p.cause.kind is Kind.ENTRY else p.text()
                    for p in unknowns]
         reason = "; ".join(dict.fromkeys(reasons))
         if known:
@@ -998,7 +1137,7 @@ def decide(motion: Motion, state: State, entry: frozenset, routine: str) -> Star
     if len(known) == 1:
         p = known[0]
         return StartInfo(True, point=p.ref or None, literal=p.literal, reason=p.text(), line=p.line,
-                         scope=p.scope, edits=p.edits, label=p.label)
+                         scope=p.scope, edits=p.edits, label=p.label, relative=p.rel, composed=p.ops)
     return StartInfo(False, reason="paths disagree: " + ", ".join(p.text() for p in known),
                      candidates=candidates)
 
