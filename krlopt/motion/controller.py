@@ -524,9 +524,26 @@ def _kinematics_key(desc) -> tuple:
 
 def _path_limits(dist, moving, amax, vmax=None, jerk=None) -> list[float]:
     """The synchronous PTP's path limits: each axis' limit over its distance, the least over the
-    moving axes, for speeding up, braking (``amax`` (6, 2)), and the speed and jerk when given."""
-    rows = [amax[:, 0], amax[:, 1]] + ([] if vmax is None else [vmax, jerk])
-    return [float(x) for x in (np.stack(rows)[:, moving] / dist[moving]).min(axis=1)]
+    moving axes, for speeding up, braking (``amax`` (6, 2)), and the speed and jerk when given
+    (a compiled loop: the same quotients and minima as numpy's, a few calls per run)."""
+    if vmax is None:
+        return _path_limits_kernel(dist, moving, amax, amax[:, 0], amax[:, 0], 2).tolist()
+    vmax, jerk = np.asarray(vmax, dtype=float), np.asarray(jerk, dtype=float)
+    return _path_limits_kernel(dist, moving, amax, vmax, jerk, 4).tolist()
+
+
+@njit(cache=True)
+def _path_limits_kernel(dist, moving, amax, vmax, jerk, rows):
+    out = np.full(rows, np.inf)
+    for i in range(dist.shape[0]):
+        if moving[i]:
+            d = dist[i]
+            out[0] = min(out[0], amax[i, 0] / d)
+            out[1] = min(out[1], amax[i, 1] / d)
+            if rows == 4:
+                out[2] = min(out[2], vmax[i] / d)
+                out[3] = min(out[3], jerk[i] / d)
+    return out
 
 
 def _path_accelerations(points, acc) -> tuple:

@@ -52,6 +52,9 @@ MAX_EVALUATIONS = 80  # executed motions per optimised move (line searches, SQP,
 SLOW_VIA_EVALUATIONS = 120  # ... when the via's VEL/ACC are variables too
 FD_STEP = 0.01
 SQP_ITERATIONS = 8
+# over several variants (each candidate runs them all) the polish ends when it stalls (_Stall):
+SQP_STALL_J = 0.5  # ... iterations that gain less than this on the best feasible point [J] ...
+SQP_STALL_STRIKES = 2  # ... this many in a row (one slow iteration is often followed by progress)
 PATTERN_STEP = 0.04  # first compass-search step, share of each variable's interval
 PATTERN_MIN_STEP = 0.004
 SEARCH_STEP_FACTOR = 2  # the search runs the motions on a grid this much coarser than the step ...
@@ -165,6 +168,27 @@ class _Case:
     limits: list  # ... with the deviation limit and the time budget
     dev_limit: object
     budget: TimeBudget
+
+
+class _Stall:
+    """When the SQP polish over several variants stops paying (each of its iterations runs every
+    variant at n + 1 points), asked at each iterate: :data:`SQP_STALL_STRIKES` iterations in a row
+    that each improve the best feasible objective by less than :data:`SQP_STALL_J`. Before a
+    feasible point it never stops the polish: on the generated plant SLSQP's worst breach
+    stagnates or grows for up to five iterations and then reaches a feasible via (e.g. -0.104,
+    -0.096, -0.092, -0.091, -0.111, -0.087, -0.021, then feasible)."""
+
+    def __init__(self):
+        self.best = None
+        self.strikes = 0
+
+    def stalled(self, feasible: bool, best_e: float) -> bool:
+        if not feasible:
+            return False
+        slow = self.best is not None and best_e > self.best - SQP_STALL_J
+        self.best = best_e
+        self.strikes = self.strikes + 1 if slow else 0
+        return self.strikes >= SQP_STALL_STRIKES
 
 
 class _BudgetSpent(Exception):  # noqa: N818 - a control-flow signal, never shown
@@ -580,11 +604,13 @@ class ViaSearch:
 
     def _smoothed_sqp(self, x_mid) -> int:
         """SLSQP on forward differences with a wide step (FD_STEP of each interval: it smooths the
-        kinks of the blend switch), the limits' worst margins as constraints, from the best point."""
+        kinks of the blend switch), the limits' worst margins as constraints, from the best point.
+        Over several cases it ends when it stalls (:class:`_Stall`)."""
         x0 = self.best_x if self.best_x is not None else x_mid
+        stall = _Stall() if len(self.cases) > 1 else None
+        point = self.point
         n = len(x0)
         scale = 1.0 / max(abs(self.prepared[0].e0), 1.0)
-        point = self.point
 
         def fd(x):
             x = np.clip(np.asarray(x, float), 0.0, 1.0)
@@ -611,6 +637,8 @@ class ViaSearch:
 
         def g(x):
             guard()
+            if stall is not None and stall.stalled(self.best_x is not None, self.best_e):
+                raise _BudgetSpent
             gradients[0] += 1
             return fd(x)[2] * scale
 

@@ -151,3 +151,20 @@ def test_a_blended_end_shares_no_run_with_another_next_motion():
     alone = [run_and_evaluate(dyn, model, start, program(n)).motion for n in (onward, back)]
     assert [r.info["next_start_s"] for r in runs] == [a.info["next_start_s"] for a in alone]
     assert alone[0].info["next_start_s"] > alone[1].info["next_start_s"] + 0.05  # the delay is there
+
+
+def test_the_compiled_path_limits_equal_numpys_bit_for_bit():
+    """The synchronous PTP's path limits (a compiled loop since #25 item 6) are the quotients and
+    minima numpy's expression gives, bit for bit, with and without the speed and jerk rows."""
+    from krlopt.motion.controller import _path_limits
+
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        dist = np.abs(rng.normal(0.0, 50.0, 6)) * (rng.random(6) > 0.3)
+        moving = dist > 1e-12
+        if not moving.any():
+            continue
+        amax, vmax, jerk = rng.uniform(10, 900, (6, 2)), rng.uniform(50, 400, 6), rng.uniform(1e3, 1e4, 6)
+        rows = np.stack([amax[:, 0], amax[:, 1], vmax, jerk])[:, moving] / dist[moving]
+        assert _path_limits(dist, moving, amax) == list(rows[:2].min(axis=1))
+        assert _path_limits(dist, moving, amax, vmax, jerk) == list(rows.min(axis=1))
