@@ -68,7 +68,7 @@ DEFAULT_TOLERANCE = 0.02
 # decision between near-equal candidates must not depend on them (#25 item 5)
 ENERGY_QUANTUM_J = 1e-3
 MARGIN_QUANTUM = 1e-8
-ROBUST_SEEDS = 24  # Halton points a search over several controller variants starts from
+ROBUST_SEEDS = 24  # Halton points a search over several controller variants starts from, besides the nominal
 LADDER_STEP_S = 0.05  # with slack s, the search at the budget rung below s seeds it (never less saving)
 
 
@@ -263,7 +263,7 @@ class ViaSearch:
         self.slow_via = settings.slows_via
         self.max_evaluations = settings.evaluation_budget
         if len(self.cases) > 1 and settings.max_evaluations is None:  # its seeds come on top
-            self.max_evaluations += ROBUST_SEEDS
+            self.max_evaluations += ROBUST_SEEDS + 2
         self.count = self.motions = self.seeded = 0  # candidates (the budget), motions run, by the seeding
         self.partial: dict[bytes, tuple] = {}  # screened candidates: (segments, energies, margins)
         self.full = False  # True while the SQP polish runs: every candidate runs every case
@@ -525,18 +525,23 @@ class ViaSearch:
         return iterations, starts
 
     def _robust_seeds(self):
-        """Where a search over several variants starts: a fixed Halton set over the via box (the
-        variants' feasible set can lie away from the nominal optimum), besides the polynomial
-        hint that the line searches start with. The nominal search's own optimum is not a seed:
-        it cost a whole nominal search (82 motions on the thesis cell, an eighth of the robust
-        move), and without it the robust search finds the thesis cell's via and a via for the
-        same 12 of the generated plant's 50 moves (benchmarks/README.md), two of them with a
-        larger smallest saving."""
+        """Where a search over several variants starts: the nominal optimum, the same with the
+        wrist at its midpoint (wrist axes ride the variants' unknown accelerations), and a fixed
+        Halton set over the via box (the variants' feasible set can lie away from both)."""
         from scipy.stats import qmc
 
         spec = self.spec
+        nominal = ViaSearch(self.cases[:1], self.start, self.end, spec,
+                            replace(self.settings, deviation=False), written=self.written, shared=self.shared)
+        res = nominal.solve()
+        self.seeded += res.evaluations
         vel, acc = spec.vel_percent, spec.acc_percent
         seeds = []
+        if nominal.chosen is not None:
+            via = np.asarray(nominal.chosen[0], float)
+            arm = via.copy()
+            arm[3:6] = self.mid[3:6]
+            seeds += [(via, vel, acc), (arm, vel, acc)]
         x = qmc.Halton(d=self.n_axes, scramble=False).random(ROBUST_SEEDS + 1)[1:]
         for xi in x:
             via = self.mid.copy()
