@@ -52,6 +52,19 @@ def run_calibrate(trace, out, *extra):
     return result
 
 
+def calibrated_on(robot, folder, name):
+    """The overlay `calibrate` fits to one recording of the program on ``robot`` (a
+    tools.synthetic_robot.SyntheticRobot), written as CSV into ``folder``: (toml path, JSON)."""
+    import json
+
+    from tools.synthetic_robot import write_csv
+
+    write_csv(folder / f"{name}.csv", robot.run(POSES["HOME"], program_moves()))
+    result = run_calibrate(folder / f"{name}.csv", folder / "robot.toml")
+    assert result.exit_code == 0, result.output
+    return folder / "robot.toml", json.loads(result.output)
+
+
 @pytest.fixture(scope="session")
 def quick_overlay(recording_csv, tmp_path_factory):
     """The overlay fitted with the moving average + lag filter only (the choice

@@ -5,11 +5,9 @@ recorded HOME -> START (the share is seen), its A6 cap is never reached (a lower
 
 from __future__ import annotations
 
-import json
-
 import pytest
 
-from .conftest import POSES, program_moves, run_calibrate
+from .conftest import POSES, calibrated_on
 from .test_predictions import errors, predictions_over_the_variants, via_programs
 
 
@@ -33,13 +31,7 @@ def second_robot():
 
 @pytest.fixture(scope="module")
 def second_overlay(second_robot, tmp_path_factory):
-    from tools.synthetic_robot import write_csv
-
-    folder = tmp_path_factory.mktemp("calib_second")
-    write_csv(folder / "second.csv", second_robot.run(POSES["HOME"], program_moves()))
-    result = run_calibrate(folder / "second.csv", folder / "robot.toml")
-    assert result.exit_code == 0, result.output
-    return folder / "robot.toml", json.loads(result.output)
+    return calibrated_on(second_robot, tmp_path_factory.mktemp("calib_second"), "second")
 
 
 def test_the_second_robot_is_found_where_its_recording_shows_it(second_robot, second_overlay):

@@ -8,12 +8,11 @@ need a wrist slower than A5 ~140 deg/s^2 on this program's poses). Other constan
 
 from __future__ import annotations
 
-import json
 import re
 
 import pytest
 
-from .conftest import POSES, program_moves, run_calibrate
+from .conftest import POSES, calibrated_on
 from .test_predictions import errors, predictions_over_the_variants, via_programs
 
 
@@ -37,13 +36,7 @@ def third_robot():
 
 @pytest.fixture(scope="module")
 def third_overlay(third_robot, tmp_path_factory):
-    from tools.synthetic_robot import write_csv
-
-    folder = tmp_path_factory.mktemp("calib_third")
-    write_csv(folder / "third.csv", third_robot.run(POSES["HOME"], program_moves()))
-    result = run_calibrate(folder / "third.csv", folder / "robot.toml")
-    assert result.exit_code == 0, result.output
-    return folder / "robot.toml", json.loads(result.output)
+    return calibrated_on(third_robot, tmp_path_factory.mktemp("calib_third"), "third")
 
 
 def test_the_third_robot_is_found_where_its_recording_shows_it(third_robot, third_overlay):
