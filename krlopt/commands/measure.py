@@ -5,7 +5,7 @@ from __future__ import annotations
 import click
 
 from ..errors import KrlError
-from ..measure.program import program_move, program_segments
+from ..measure.program import program_move_next, program_segments
 from ..motion.base import MOTION_MODELS
 from ..motion.energy import ENERGY_MODELS
 from ._common import CommandError, axes_from_option, finite, format_option, implied_motion, json_dumps
@@ -107,6 +107,9 @@ def command(log, fmt, plot, threshold_w, release_w, min_duration, merge_gap, cut
     --program FILE.src --line N takes the move from a program instead, as krlopt wrote it; its
     start comes from the start analysis of the whole backup (--root), as in optimize, and the
     controller's motion runs it with the program's VEL, ACC and blends (the via's own PDAT).
+    Its duration is timed as optimize and check time it: until the next motion starts where the
+    move's end blends into a motion optimize knows, else to standstill (JSON
+    forecast_duration_kind: to_next_motion or to_standstill).
     """
     if (program_path is None) != (program_line is None):
         raise click.UsageError("--program and --line go together")
@@ -128,11 +131,11 @@ def command(log, fmt, plot, threshold_w, release_w, min_duration, merge_gap, cut
     try:
         if program_path is not None:
             root = _program_root(program_path, program_root)
-            written = program_move(program_path, program_line, robot, root, hints_path)
+            written, next_motion = program_move_next(program_path, program_line, robot, root, hints_path)
             start, end, via_deg, payload = written.start, written.end, written.via, written.context.load
             if motion_name == "polynomial" and duration is None:
                 duration = written.duration_s  # the flag's duration=, if any
-            segments = program_segments(written)
+            segments = program_segments(written, next_motion)  # a blended end: into the next motion
         document, text, warnings = _run(log, plot, threshold_w, release_w, min_duration, merge_gap,
                                         cutoff_hz, order, torque_tag, angle_tag, strict, start, end,
                                         via_deg, duration, move_number, robot, model, not no_compensation,
@@ -196,6 +199,10 @@ def _program_root(path, root):
     return Path(root)
 
 
+# how the simulated duration is timed (JSON forecast_duration_kind, krlopt.motion.timing), in the table
+_DURATION_KIND_TEXT = {"to_standstill": "to standstill", "to_next_motion": "until the next motion starts"}
+
+
 def _fmt(value, spec=".1f") -> str:
     return "-" if value is None else format(value, spec)
 
@@ -219,7 +226,8 @@ def _table(doc: dict) -> str:
         which = f"move {cmp['move']}" + (f"+{cmp['joined_with']} (a via and its move)"
                                           if cmp.get("joined_with") else "")
         lines.append(f"compare with {which} (matched by {cmp['matched_by']}; measured "
-                     f"{cmp['measured_duration_s']:.3f} s, simulated {cmp['simulated_duration_s']:.3f} s, "
+                     f"{cmp['measured_duration_s']:.3f} s, simulated {cmp['simulated_duration_s']:.3f} s "
+                     f"{_DURATION_KIND_TEXT[cmp['forecast_duration_kind']]}, "
                      f"ends differ by up to {cmp['pose_error_deg']:.2f} deg)")
         lines.append(f"{'model':>9} {'measured_J':>11} {'simulated_J':>12} {'error_%':>8}")
         for model, measured in cmp["measured_j"].items():

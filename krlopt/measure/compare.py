@@ -22,6 +22,8 @@ class Comparison:
     with ``--no-friction``): ``friction_j`` dissipated in the simulated move,
     ``friction_measured_j`` the same friction law on the measured speeds, and each as a share of
     the dc-bus energy (``friction_share_pct``: simulated, ``friction_measured_share_pct``: measured).
+    ``simulated_duration_s`` is timed as optimize and check time a move
+    (:func:`krlopt.motion.timing.move_duration`; ``forecast_duration_kind`` says which).
     """
 
     move: MeasuredMove
@@ -32,6 +34,8 @@ class Comparison:
     friction_measured_j: float = 0.0
 
     def to_dict(self) -> dict:
+        from ..motion.timing import duration_kind, move_duration
+
         sim = self.simulation
         return {
             "move": self.move.number,
@@ -41,7 +45,9 @@ class Comparison:
             "end_deg": [float(v) for v in sim.end_deg],
             "via_deg": [float(v) for v in sim.via_deg],
             "measured_duration_s": self.move.duration_s,
-            "simulated_duration_s": float(sim.duration_s),
+            # as optimize and check time the move: to standstill, or until the next motion starts
+            "simulated_duration_s": move_duration(sim),
+            "forecast_duration_kind": duration_kind(sim),
             "measured_j": dict(self.measured_j or self.move.energy_j),
             "simulated_j": {k: float(v) for k, v in sim.energies.items()},
             "error_pct": dict(self.error_pct),

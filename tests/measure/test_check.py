@@ -224,3 +224,88 @@ def test_a_blended_end_is_forecast_until_the_next_motion_starts(tmp_path):
     assert standstill > checked.forecast_before_s + 0.5
     rewritten = program_move(out / "Umsetzen.src", checked.line, None, out)
     assert checked.forecast_after_s < forecast(rewritten).duration_s - 0.3
+
+
+def _xablage_with_a_via(tmp_path):
+    """ORIG: samples/palettieren (XABLAGE ends C_PTP into PTP XZWISCHEN); OUT: ORIG with a via
+    point at the midpoint of XABLAGE; a recording of XABLAGE (motion info, 12 ms steps)."""
+    from krlopt.emit.plan import plan_via_points
+    from krlopt.emit.write import write_atomic
+    from krlopt.krl.parse import parse_program
+
+    orig, out = tmp_path / "orig", tmp_path / "out"
+    shutil.copytree(SAMPLES / "palettieren", orig)
+    shutil.copytree(orig, out)
+    move = program_move(orig / "Umsetzen.src", 10, None, orig)
+    program = parse_program(out / "Umsetzen.src")
+    (motion,) = [m for m in program.motions if m.line == 10]
+    edit = plan_via_points(program, [(motion, [float(x) for x in (move.start + move.end) / 2])])
+    write_atomic(out / "Umsetzen.src", edit.src_bytes)
+    write_atomic(program.dat.source.path, edit.dat_bytes)
+    sim = simulate([SimMove(move.end, 1.2, line=10)], start_deg=move.start, module="UMSETZEN")
+    write_trace(tmp_path / "rec", sim.t, sim.q_deg, sim.tau_nm, sim.events)
+    return orig, out, tmp_path / "rec"
+
+
+def test_measure_program_forecasts_a_blended_end_as_check_does(tmp_path):
+    """`measure --program` times XABLAGE (C_PTP into PTP XZWISCHEN) until XZWISCHEN starts, as
+    check does; it timed it to standstill (2.695 s against check's 1.239 s). The figure is the
+    controller's motion of the two-motion program XABLAGE C_PTP -> XZWISCHEN, built here from
+    the written points."""
+    from krlopt.measure.check import check
+    from krlopt.measure.load import load_measurement
+    from krlopt.motion.base import NextMotion, PtpSegment
+    from krlopt.motion.controller import ControllerMotion
+    from krlopt.motion.simulate import DEFAULT_STEP_S, simulate_motion
+    from krlopt.motion.timing import TO_NEXT_MOTION, move_duration
+    from krlopt.robot.dynamics import build_dynamics
+
+    orig, out, rec = _xablage_with_a_via(tmp_path)
+    (checked,) = check(load_measurement(rec), load_measurement(rec), orig, out, nominal=True).moves
+    result = _run("measure", rec, "--program", orig / "Umsetzen.src", "--line", 10, "--format", "json")
+    assert result.exit_code == 0, result.output
+    cmp = json.loads(result.stdout)["compare"]
+    assert cmp["forecast_duration_kind"] == checked.forecast_duration_kind == TO_NEXT_MOTION
+    assert cmp["simulated_duration_s"] == pytest.approx(checked.forecast_before_s, abs=1e-6)
+
+    ablage = program_move(orig / "Umsetzen.src", 10, None, orig)
+    zwischen = program_move(orig / "Umsetzen.src", 12, None, orig)  # PTP XZWISCHEN, an exact stop
+    into = NextMotion("line 12: PTP XZWISCHEN",
+                      PtpSegment(zwischen.end, zwischen.vel_percent, zwischen.acc_percent))
+    segments = [PtpSegment(ablage.end, ablage.vel_percent, ablage.acc_percent, ablage.approx, into)]
+    dyn = build_dynamics(None, payload=ablage.context.load)
+    run = simulate_motion(dyn, ControllerMotion.from_description(dyn.desc), ablage.start, segments,
+                          DEFAULT_STEP_S)
+    assert cmp["simulated_duration_s"] == pytest.approx(move_duration(run), abs=1e-6)
+    assert run.duration_s > cmp["simulated_duration_s"] + 1.0  # to standstill: what it printed before
+
+    text = _run("measure", rec, "--program", orig / "Umsetzen.src", "--line", 10).stdout
+    assert f"simulated {cmp['simulated_duration_s']:.3f} s until the next motion starts" in text
+
+
+def test_measure_program_keeps_an_exact_stop_to_standstill(tmp_path):
+    """XZWISCHEN (line 12) is an exact stop: its forecast is the controller's run to standstill,
+    bit for bit what `measure --program` gave before blended ends were timed to the next motion."""
+    from krlopt.measure.load import load_measurement
+    from krlopt.measure.program import program_segments
+    from krlopt.motion.controller import ControllerMotion
+    from krlopt.motion.simulate import simulate_motion
+    from krlopt.motion.timing import TO_STANDSTILL
+    from krlopt.robot.dynamics import build_dynamics
+
+    orig = tmp_path / "orig"
+    shutil.copytree(SAMPLES / "palettieren", orig)
+    move = program_move(orig / "Umsetzen.src", 12, None, orig)
+    assert not move.approx.blends
+    sim = simulate([SimMove(move.end, 1.0, line=12)], start_deg=move.start, module="UMSETZEN")
+    write_trace(tmp_path / "rec", sim.t, sim.q_deg, sim.tau_nm, sim.events)
+    result = _run("measure", tmp_path / "rec", "--program", orig / "Umsetzen.src", "--line", 12,
+                  "--format", "json")
+    assert result.exit_code == 0, result.output
+    cmp = json.loads(result.stdout)["compare"]
+    dyn = build_dynamics(None, payload=move.context.load)
+    run = simulate_motion(dyn, ControllerMotion.from_description(dyn.desc), move.start,
+                          program_segments(move), load_measurement(tmp_path / "rec").signals.dt)
+    assert cmp["forecast_duration_kind"] == TO_STANDSTILL
+    assert cmp["simulated_duration_s"] == float(run.duration_s)
+    assert cmp["simulated_j"]["dc-bus"] == float(run.energies["dc-bus"])
