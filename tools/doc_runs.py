@@ -110,7 +110,7 @@ class Session:
                 [str(ROOT), *filter(None, [os.environ.get("PYTHONPATH")])])}
             done = subprocess.run([sys.executable, "-m", *argv], cwd=self.work, env=env,
                                   capture_output=True, text=True, timeout=TIMEOUT_S)
-            if done.returncode not in (0, 1):
+            if done.returncode not in (0, 1, 3):  # 3: check's 'a via point is over its budget', a result
                 raise RuntimeError(f"`{command}` exited {done.returncode}:\n{done.stderr[-2000:]}")
             self.outputs[command] = done.stdout
         return self.outputs[command]

@@ -292,7 +292,7 @@ def check(before: Measurement, after: Measurement, orig: Path, out: Path, *, rob
             change = checked.measured_change_s
             if change > budget:
                 checked.verdict = "revert"
-                checked.reason = f"costs {change:+.2f} s, over the {budget:.3f} s tolerance: revert"
+                checked.reason = f"costs {change:+.3f} s, over the {budget:.3f} s tolerance: revert"
             else:
                 checked.verdict = "kept"
                 checked.reason = f"{change:+.3f} s, within the {budget:.3f} s tolerance"

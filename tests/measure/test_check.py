@@ -82,7 +82,7 @@ def test_verdicts_exit_3_and_the_report_revert_reads(out, tmp_path, prog):
     assert -0.15 < a["measured_change_s"] < -0.03
     assert 0.10 < b["measured_change_s"] < 0.22
     assert b["budget_s"] == pytest.approx(0.02 * b["before"]["duration_s"])
-    assert f"{b['measured_change_s']:+.2f} s, over the {b['budget_s']:.3f} s tolerance: revert" in b["reason"]
+    assert f"{b['measured_change_s']:+.3f} s, over the {b['budget_s']:.3f} s tolerance: revert" in b["reason"]
     assert doc["revert"] == [{"file": "Umsetzen.src", "via_point": "XViaJustOptUp2", "line": 17}]
     # revert --from-check takes out exactly that one
     copy = tmp_path / "copy"
