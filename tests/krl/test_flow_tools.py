@@ -1,0 +1,112 @@
+"""One point name reached under two tools (or bases) is two positions: a Cartesian point is
+where the TCP of the tool in force goes, so under another tool the axes differ. Paths that
+reach the same Cartesian point under different tools disagree (the start is unknown, naming
+both tools); under the same tool they agree; an axis point is the same position whatever the
+tool. Each expectation is read off the program text by hand: which tool each path moves with."""
+
+import pytest
+
+from krlopt.errors import KrlDataError
+from krlopt.jointspace import resolve_start
+from krlopt.krl.parse import parse_program
+from krlopt.krl.tree import build_tree
+from krlopt.robot.description import load_robot
+
+DAT = """DEFDAT PROG
+DECL E6POS P1={X 900,Y 0,Z 1200,A 0,B 90,C 0,S 2,T 10,E1 0,E2 0,E3 0,E4 0,E5 0,E6 0}
+DECL E6POS P2={X 800,Y 200,Z 1100,A 0,B 90,C 0,S 2,T 10,E1 0,E2 0,E3 0,E4 0,E5 0,E6 0}
+DECL E6AXIS XAX={A1 0,A2 -90,A3 90,A4 0,A5 30,A6 0,E1 0,E2 0,E3 0,E4 0,E5 0,E6 0}
+DECL FDAT FT1={TOOL_NO 1,BASE_NO 0,IPO_FRAME #BASE}
+DECL FDAT FT1B={TOOL_NO 1,BASE_NO 0,IPO_FRAME #BASE}
+DECL FDAT FT2={TOOL_NO 2,BASE_NO 0,IPO_FRAME #BASE}
+DECL FDAT FB1={TOOL_NO 1,BASE_NO 1,IPO_FRAME #BASE}
+ENDDAT
+"""
+CONFIG = """DEFDAT $CONFIG
+DECL FRAME TOOL_DATA[16]
+TOOL_DATA[1]={X 0,Y 0,Z 200,A 0,B 0,C 0}
+TOOL_DATA[2]={X 0,Y 100,Z 300,A 0,B 0,C 0}
+DECL FRAME BASE_DATA[32]
+BASE_DATA[1]={X 500,Y 0,Z 0,A 0,B 0,C 0}
+ENDDAT
+"""
+
+
+def _starts(root, body: str, tree: bool = False):
+    """prog.src with ``body`` (DEF is line 1, so body line k is file line k + 1), its .dat and
+    a $config.dat with TOOL_DATA[1], [2] and BASE_DATA[1]; the program and its starts by line,
+    analysed alone or (``tree``) with the tree."""
+    root.mkdir(parents=True, exist_ok=True)
+    (root / "prog.src").write_text("DEF prog( )\n" + body.strip("\n") + "\nEND\n")
+    (root / "prog.dat").write_text(DAT)
+    (root / "$config.dat").write_text(CONFIG)
+    program = parse_program(root / "prog.src")
+    if tree:
+        build_tree([root], programs=[program])
+    return program, {m.line: m.start for m in program.motions}
+
+
+ASSIGNED = """
+PTP XAX
+IF $IN[1] THEN
+  $TOOL = TOOL_DATA[{a}]
+  PTP P1
+ELSE
+  $TOOL = TOOL_DATA[{b}]
+  PTP P1
+ENDIF
+;@krlopt duration=1.2
+PTP P2
+"""
+FDATS = """
+PTP XAX
+IF $IN[1] THEN
+  ;FOLD PTP P1 Vel=100 % PDAT1;%{{PE}}
+  FDAT_ACT={a}
+  PTP P1
+  ;ENDFOLD
+ELSE
+  ;FOLD PTP P1 Vel=100 % PDAT1;%{{PE}}
+  FDAT_ACT={b}
+  PTP P1
+  ;ENDFOLD
+ENDIF
+;@krlopt duration=1.2
+PTP P2
+"""
+
+
+@pytest.mark.parametrize("tree", [False, True])
+def test_assigned_tools_that_differ_make_the_start_unknown(tmp_path, tree):
+    program, s = _starts(tmp_path, ASSIGNED.format(a=1, b=2), tree)
+    start = s[11]
+    assert not start.known
+    assert start.reason.startswith("paths disagree: ")
+    assert "line 5" in start.reason and "line 8" in start.reason
+    assert "TOOL_DATA[1]" in start.reason and "TOOL_DATA[2]" in start.reason
+    with pytest.raises(KrlDataError, match="start not known"):
+        resolve_start(load_robot(None), program, program.motions[-1], None)
+
+
+@pytest.mark.parametrize("tree", [False, True])
+def test_assigned_tools_that_agree_keep_the_start(tmp_path, tree):
+    _, s = _starts(tmp_path, ASSIGNED.format(a=1, b=1), tree)
+    assert s[11].known and s[11].point.upper() == "P1" and s[11].line in (5, 8)
+
+
+@pytest.mark.parametrize("tree", [False, True])
+def test_fdat_tools_and_bases(tmp_path, tree):
+    _, s = _starts(tmp_path, FDATS.format(a="FT1", b="FT2"), tree)
+    assert not s[15].known and "TOOL_DATA[1]" in s[15].reason and "TOOL_DATA[2]" in s[15].reason
+    _, s = _starts(tmp_path, FDATS.format(a="FT1", b="FB1"), tree)  # same tool, other base
+    assert not s[15].known and "BASE_DATA[1]" in s[15].reason
+    _, s = _starts(tmp_path, FDATS.format(a="FT1", b="FT1B"), tree)  # two FDATs, one tool and base
+    assert s[15].known and s[15].point.upper() == "P1"
+
+
+@pytest.mark.parametrize("tree", [False, True])
+def test_an_axis_point_is_one_position_whatever_the_tool(tmp_path, tree):
+    _, s = _starts(tmp_path, ASSIGNED.format(a=1, b=2).replace("PTP P1", "PTP XAX"), tree)
+    assert s[11].known and s[11].point.upper() == "XAX"
+    _, s = _starts(tmp_path, FDATS.format(a="FT1", b="FT2").replace("PTP P1", "PTP XAX"), tree)
+    assert s[15].known and s[15].point.upper() == "XAX"
