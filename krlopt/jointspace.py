@@ -14,7 +14,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import KrlDataError, KrlError
-from .krl.flow import Pos, module_id
+from .krl.flow import Pos, frames_in_force, module_id
+from .krl.flow import code_before as _code_before
 from .krl.model import Aggregate, ControllerConfig, Declaration, Frame, Load, Motion, Program
 from .krl.tree import find_point, with_edits
 from .motion.base import VIA_APPROX, Approximation, NextMotion
@@ -93,41 +94,8 @@ def axes_of(agg: Aggregate, name: str, where) -> np.ndarray:
     return np.array([_finite(agg.get(k), f"{name}: axis {k}", where) for k in AXIS_KEYS])
 
 
-_ASSIGNMENT = re.compile(r"^\s*\$(TOOL|BASE|LOAD)\s*=\s*(TOOL|BASE|LOAD)_DATA\s*\[\s*(\d+)\s*\]\s*$",
-                         re.IGNORECASE | re.MULTILINE)
-_FRAME_SET = re.compile(r"^[ \t]*\$(TOOL|BASE|LOAD)[ \t]*=(?!=)[ \t]*(.*?)[ \t]*$",
-                        re.IGNORECASE | re.MULTILINE)
 _VEL_AXIS = re.compile(r"^\s*\$VEL_AXIS\s*\[\s*([1-6])\s*\]\s*=\s*([-+]?\d+(?:\.\d*)?)\s*$",
                        re.IGNORECASE | re.MULTILINE)
-
-
-def _code_before(program: Program, motion: Motion) -> str:
-    """The motion's routine up to the motion, comments stripped (hand-written settings in force)."""
-    if program.src is None:
-        return ""
-    routine = next((r for r in program.routines if r.name == motion.routine), None)
-    begin = routine.span.start if routine is not None else 0
-    lines = program.src.text[begin:motion.block.start].splitlines()
-    return "\n".join(line.split(";", 1)[0] for line in lines)
-
-
-def _assigned_frames(program: Program, motion: Motion) -> dict[str, int]:
-    """``$TOOL = TOOL_DATA[n]`` (and BASE, LOAD) set earlier in the motion's routine.
-
-    Hand-written code selects tool, base and load by assignment instead of an FDAT; the last
-    assignment before the motion is the one in force.
-    """
-    found: dict[str, int | str] = {}
-    for match in _FRAME_SET.finditer(_code_before(program, motion)):
-        what, value = match.group(1).upper(), match.group(2).strip()
-        plain = _ASSIGNMENT.match(match.group(0))
-        if plain and plain.group(1).upper() == plain.group(2).upper():
-            found[what] = int(plain.group(3))
-        elif value.upper() == "$NULLFRAME":  # the flange, the robot's base: no frame
-            found[what] = 0
-        else:  # $TOOL = TOOL_DATA[1] : xOffset, $BASE = FRAME_LOCAL: known only on the controller
-            found[what] = value
-    return found
 
 
 def assigned_vel_percent(program: Program, motion: Motion) -> float | None:
@@ -229,24 +197,7 @@ def motion_context(program: Program, motion: Motion, config: ControllerConfig | 
     """Tool/base/load numbers of a motion: its FDAT (as the pendant's inline forms set them,
     with the load of the tool's number), else ``$TOOL/$BASE/$LOAD`` assignments before it."""
     ctx = PointContext()
-    load_no = None
-    fdat = program.find_point(motion.fdat) if motion.fdat else None
-    if fdat is None and motion.target and motion.target.upper().startswith("X"):
-        fdat = program.find_point("F" + motion.target[1:])
-    if fdat is not None and isinstance(fdat.value, Aggregate):
-        tool_no, base_no = fdat.value.number("TOOL_NO"), fdat.value.number("BASE_NO")
-        ctx.tool_no = None if tool_no is None else int(tool_no)
-        ctx.base_no = None if base_no is None else int(base_no)
-        load_no = ctx.tool_no
-    else:
-        assigned = _assigned_frames(program, motion)
-        computed = [f"${k} = {v}" for k in ("TOOL", "BASE") if isinstance(v := assigned.get(k), str)]
-        if computed:
-            ctx.problem = f"{' and '.join(computed)} before it: a frame computed on the controller"
-        ctx.tool_no, ctx.base_no = (v if isinstance(v := assigned.get(k), int) else None
-                                    for k in ("TOOL", "BASE"))
-        load = assigned.get("LOAD", ctx.tool_no)
-        load_no = load if isinstance(load, int) else None
+    ctx.tool_no, ctx.base_no, load_no, ctx.problem = frames_in_force(program, motion)
     if config is not None:
         if ctx.tool_no:
             ctx.tool = config.tools.get(ctx.tool_no)

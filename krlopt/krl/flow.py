@@ -4,7 +4,9 @@ For every motion the analysis computes the set of positions the robot can start 
 over all paths of the routine's control-flow graph (:mod:`krlopt.krl.cfg`) with a fixpoint for
 loops. A position is a point (a data name, resolved later in the module that declares it, or
 globally), a literal aggregate, ``entry`` (wherever the robot was when the routine was
-entered) or unknown (with the reason). The start is known only when every path agrees.
+entered) or unknown (with the reason). A Cartesian target is a position of the tool and base
+its move runs with (:func:`frame_key`): one point reached under two tools is two positions.
+The start is known only when every path agrees.
 
 Calls: each routine gets a summary, the set of positions it ends at (``entry`` in it means a
 path that does not move), computed bottom-up on demand; recursion is unknown. Calls to the KUKA
@@ -92,7 +94,7 @@ def non_moving_statements() -> frozenset:
 
 @dataclass(frozen=True)
 class Pos:
-    """A position the robot can be at; identity is (kind, key, scope, edits, cause)."""
+    """A position the robot can be at; identity is (kind, key, scope, edits, cause, frame)."""
 
     kind: str  # "point" | "literal" | "composed" | "entry" | "unknown"
     key: str  # upper-case data name ("XP1", "P[3]") or canonical literal text ("" when unknown)
@@ -106,6 +108,7 @@ class Pos:
     cause: Cause | None = None  # why it is not known (kind "unknown")
     rel: tuple = ()  # model.Shift: relative moves from this point (or the entry) to the position
     ops: tuple = ()  # model.Operand of a "composed" position: the frame expression A : B of constants
+    frame: str = ""  # the tool and base a Cartesian target was reached with ("": an axis point)
 
     def text(self) -> str:
         return self.cause.text() if self.kind == "unknown" else f"{self.label} {self.where}".strip()
@@ -261,12 +264,105 @@ class Module:
     routines: list[Routine]
     local_points: frozenset | None = None  # upper names declared in its .dat/.src; None: unknown
     global_points: frozenset = frozenset()  # upper names declared GLOBAL in the tree / $config.dat
+    frames: dict = field(default_factory=dict)  # motion line -> frame_key (tool and base in force)
 
 
 def module_id(program: Program) -> str:
     if program.src is not None and program.src.path is not None:
         return str(Path(program.src.path).resolve())
     return program.name
+
+
+_FRAME_DATA = re.compile(r"^\s*\$(TOOL|BASE|LOAD)\s*=\s*(TOOL|BASE|LOAD)_DATA\s*\[\s*(\d+)\s*\]\s*$",
+                         re.IGNORECASE | re.MULTILINE)
+_FRAME_SET = re.compile(r"^[ \t]*\$(TOOL|BASE|LOAD)[ \t]*=(?!=)[ \t]*(.*?)[ \t]*$",
+                        re.IGNORECASE | re.MULTILINE)
+AXIS_TYPES = frozenset({"E6AXIS", "AXIS"})
+
+
+def code_before(program: Program, motion: Motion) -> str:
+    """The motion's routine up to the motion, comments stripped (hand-written settings in force)."""
+    if program.src is None:
+        return ""
+    routine = next((r for r in program.routines if r.name == motion.routine), None)
+    begin = routine.span.start if routine is not None else 0
+    lines = program.src.text[begin:motion.block.start].splitlines()
+    return "\n".join(line.split(";", 1)[0] for line in lines)
+
+
+def assigned_frames(program: Program, motion: Motion) -> dict[str, int | str]:
+    """``$TOOL = TOOL_DATA[n]`` (and BASE, LOAD) set earlier in the motion's routine.
+
+    Hand-written code selects tool, base and load by assignment instead of an FDAT; the last
+    assignment before the motion is the one in force.
+    """
+    found: dict[str, int | str] = {}
+    for match in _FRAME_SET.finditer(code_before(program, motion)):
+        what, value = match.group(1).upper(), match.group(2).strip()
+        plain = _FRAME_DATA.match(match.group(0))
+        if plain and plain.group(1).upper() == plain.group(2).upper():
+            found[what] = int(plain.group(3))
+        elif value.upper() == "$NULLFRAME":  # the flange, the robot's base: no frame
+            found[what] = 0
+        else:  # $TOOL = TOOL_DATA[1] : xOffset, $BASE = FRAME_LOCAL: known only on the controller
+            found[what] = value
+    return found
+
+
+def frames_in_force(program: Program, motion: Motion) -> tuple:
+    """(tool, base, load numbers, problem) a motion moves with: its FDAT (as the pendant's inline
+    forms set them, with the load of the tool's number), else ``$TOOL/$BASE/$LOAD`` assignments
+    before it; a number is None when nothing sets it, ``problem`` says why a frame is not known."""
+    fdat = program.find_point(motion.fdat) if motion.fdat else None
+    if fdat is None and motion.target and motion.target.upper().startswith("X"):
+        fdat = program.find_point("F" + motion.target[1:])
+    if fdat is not None and isinstance(fdat.value, Aggregate):
+        tool, base = (None if (v := fdat.value.number(k)) is None else int(v) for k in ("TOOL_NO", "BASE_NO"))
+        return tool, base, tool, None
+    assigned = assigned_frames(program, motion)
+    computed = [f"${k} = {v}" for k in ("TOOL", "BASE") if isinstance(v := assigned.get(k), str)]
+    problem = f"{' and '.join(computed)} before it: a frame computed on the controller" if computed else None
+    tool, base = (v if isinstance(v := assigned.get(k), int) else None for k in ("TOOL", "BASE"))
+    load = assigned.get("LOAD", tool)
+    return tool, base, load if isinstance(load, int) else None, problem
+
+
+def frame_key(program: Program, motion: Motion, find=None) -> str:
+    """What a motion's target is a position of besides its name: the tool and base it moves with
+    ("TOOL_DATA[1], BASE_DATA[0]"), "" for an axis target (E6AXIS/AXIS: one position whatever
+    the tool). ``find(name)``: the declaration of a point the program does not declare."""
+    if motion.target_literal is not None:
+        if motion.target_literal.get("A1") is not None:
+            return ""
+    elif (key := _target_key(motion.target or "")) is not None and not key.startswith("$"):
+        name = key.split("[")[0]
+        decl = program.find_point(name)
+        if decl is None and find is not None:
+            decl = find(name)
+        if decl is not None and (decl.type_name in AXIS_TYPES
+                                 or isinstance(decl.value, Aggregate) and decl.value.get("A1") is not None):
+            return ""
+    tool, base, _, problem = frames_in_force(program, motion)
+    if problem:
+        return problem
+    return (f"tool {f'TOOL_DATA[{tool}]' if tool else NULLFRAME}, "
+            f"base {f'BASE_DATA[{base}]' if base else NULLFRAME}")
+
+
+def tree_finder(tree, program: Program):
+    """``find`` for frame_key: a GLOBAL point of the tree (a krl.tree.TreeIndex) or one of the
+    program's $config.dat."""
+    def find(name: str):
+        hits = tree.global_points.get(name.upper())
+        if not hits and (config := tree.config_for(program.src.path if program.src else None)) is not None:
+            hits = tree.config_table(config).get(name.upper())
+        return hits[-1] if hits else None
+    return find
+
+
+def motion_frames(program: Program, find=None) -> dict[int, str]:
+    """frame_key of every motion of ``program`` by line (Module.frames)."""
+    return {m.line: frame_key(program, m, find) for m in program.motions}
 
 
 @dataclass(frozen=True)
@@ -568,7 +664,14 @@ class Engine:
         return frozenset(shifted(p, (step,)) for p in state.positions)
 
     def target(self, mod: Module, m: Motion, state: State) -> tuple[Pos | None, Pos | None]:
-        """(position after the motion or None when it stays, the env value of its target)."""
+        """(position after the motion or None when it stays, the env value of its target); a
+        position it moves to is one of the tool and base it moves with (``Pos.frame``)."""
+        pos, value = self._target(mod, m, state)
+        if pos is not None and pos.kind in ("point", "literal", "composed") and not m.kind.endswith("_REL"):
+            pos = replace(pos, frame=mod.frames.get(m.line, ""))
+        return pos, value
+
+    def _target(self, mod: Module, m: Motion, state: State) -> tuple[Pos | None, Pos | None]:
         line = m.line
         if m.kind.endswith("_REL"):
             after = self.relative(mod, m, state)
@@ -1138,8 +1241,16 @@ def decide(motion: Motion, state: State, entry: frozenset, routine: str, first: 
         p = known[0]
         return StartInfo(True, point=p.ref or None, literal=p.literal, reason=p.text(), line=p.line,
                          scope=p.scope, edits=p.edits, label=p.label, relative=p.rel, composed=p.ops)
-    return StartInfo(False, reason="paths disagree: " + ", ".join(p.text() for p in known),
+    return StartInfo(False, reason="paths disagree: " + ", ".join(_text_with_frame(p, known) for p in known),
                      candidates=candidates)
+
+
+def _text_with_frame(p: Pos, known: list) -> str:
+    """``p`` for people, with its tool and base when another path reaches it under others."""
+    bare = replace(p, frame="")
+    if p.frame and sum(replace(q, frame="") == bare for q in known) > 1:
+        return f"{p.text()} ({p.frame})"
+    return p.text()
 
 
 def decide_speed(speeds: frozenset, entry: frozenset) -> SpeedInfo:
@@ -1163,15 +1274,23 @@ def decide_speed(speeds: frozenset, entry: frozenset) -> SpeedInfo:
     return SpeedInfo(True, vel, f"VEL {vel:g} % {p.where}".strip() if vel is not None else "")
 
 
+def reanalyse_with_dat(program: Program) -> None:
+    """Analyse ``program`` again once its .dat is read when the data changes a motion's
+    frame_key (an FDAT's TOOL_NO/BASE_NO, a target declared E6AXIS): parse_src analyses without it."""
+    if program.dat is not None and motion_frames(program) != motion_frames(replace(program, dat=None)):
+        analyse_program(program)
+
+
 def analyse_program(program: Program, tree=None) -> None:
     """Set ``Motion.start`` for every motion of ``program``; with ``tree`` (a TreeIndex) calls
     into other files, global points and entries from call sites across the tree count."""
     mid = module_id(program)
     if tree is not None and mid in tree.modules:
-        mod = Module(mid, program.name, program.routines, tree.local_points.get(mid), tree.global_point_names)
+        mod = Module(mid, program.name, program.routines, tree.local_points.get(mid), tree.global_point_names,
+                     motion_frames(program, tree_finder(tree, program)))
         engine = Engine([mod], in_tree=True, known=tree.flow)
         engine.analyse(engine.entries())
         apply_move_facts(program, tree.flow.hints)
         return
-    engine = Engine([Module(mid, program.name, program.routines)])
+    engine = Engine([Module(mid, program.name, program.routines, frames=motion_frames(program))])
     engine.analyse(engine.entries())

@@ -17,7 +17,7 @@ from ..errors import KrlDataError, KrlSyntaxError
 from .cfg import BLOCKS, Stmt, simple_stmt
 from .comments import CommentScan, LineTable, is_motion_form, scan_comments
 from .fastdat import fast_declarations
-from .flow import analyse_program
+from .flow import analyse_program, reanalyse_with_dat
 from .grammar import caret_context, parser, syntax_error
 from .model import Aggregate, DatFile, Declaration, Motion, Program, Routine, SourceFile, Span
 from .source import read_source
@@ -400,6 +400,7 @@ def parse_program(src_path, dat_path=None, encoding: str | None = None) -> Progr
         dat_path = find_dat(Path(src_path))
     if dat_path is not None:
         program.dat = parse_dat(dat_path, encoding)
+        reanalyse_with_dat(program)  # its FDATs' tools and bases are part of where the robot is
     return program
 
 

@@ -18,7 +18,7 @@ from pathlib import Path
 
 from ..errors import KrlError
 from .discover import backups_in, discover_all, find_config
-from .flow import Engine, FlowResults, Module, Unparsed, module_id
+from .flow import Engine, FlowResults, Module, Unparsed, module_id, motion_frames, tree_finder
 from .hints import Hints, HintsError, apply_move_facts, find_hints, load_hints
 from .model import Aggregate, Declaration, Program
 
@@ -192,8 +192,8 @@ def build_tree(paths, config: Path | None = None, programs: list[Program] | None
             continue
     index.config_names = frozenset(config_names)
     names = index.global_point_names
-    modules = [Module(module_id(p), p.name, p.routines, index.local_points.get(module_id(p)), names)
-               for p in parsed if p.src is not None]
+    modules = [Module(module_id(p), p.name, p.routines, index.local_points.get(module_id(p)), names,
+                      motion_frames(p, tree_finder(index, p))) for p in parsed if p.src is not None]
     if hints is None and len(paths) == 1 and (found_hints := find_hints(paths[0])) is not None:
         hints = load_hints(found_hints)
     engine = Engine(modules, in_tree=True, unparsed=tuple(unparsed), hints=hints or None)

@@ -4,16 +4,31 @@ reach the same Cartesian point under different tools disagree (the start is unkn
 both tools); under the same tool they agree; an axis point is the same position whatever the
 tool. Each expectation is read off the program text by hand: which tool each path moves with."""
 
+import numpy as np
 import pytest
 
 from krlopt.errors import KrlDataError
-from krlopt.jointspace import resolve_start
+from krlopt.jointspace import resolve_end, resolve_start
+from krlopt.krl.config import load_config
 from krlopt.krl.parse import parse_program
 from krlopt.krl.tree import build_tree
 from krlopt.robot.description import load_robot
+from krlopt.robot.frames import frame_to_matrix, matrix_to_frame
+from krlopt.robot.kinematics import forward_matrix, status_turn
+
+J = np.array([10.0, -80.0, 95.0, 5.0, 30.0, 15.0])  # P1 is the TCP of TOOL_DATA[1] at these axes
+TOOL1 = (0.0, 0.0, 200.0, 0.0, 0.0, 0.0)
+
+
+def _p1() -> str:
+    robot = load_robot(None)
+    pose = matrix_to_frame(forward_matrix(robot, J, tool=frame_to_matrix(TOOL1)))
+    s, t = status_turn(robot, J)
+    return "{" + ",".join(f"{k} {v:.6f}" for k, v in zip("XYZABC", pose, strict=True)) + f",S {s},T {t}}}"
+
 
 DAT = """DEFDAT PROG
-DECL E6POS P1={X 900,Y 0,Z 1200,A 0,B 90,C 0,S 2,T 10,E1 0,E2 0,E3 0,E4 0,E5 0,E6 0}
+DECL E6POS P1=""" + _p1() + """
 DECL E6POS P2={X 800,Y 200,Z 1100,A 0,B 90,C 0,S 2,T 10,E1 0,E2 0,E3 0,E4 0,E5 0,E6 0}
 DECL E6AXIS XAX={A1 0,A2 -90,A3 90,A4 0,A5 30,A6 0,E1 0,E2 0,E3 0,E4 0,E5 0,E6 0}
 DECL FDAT FT1={TOOL_NO 1,BASE_NO 0,IPO_FRAME #BASE}
@@ -92,6 +107,22 @@ def test_assigned_tools_that_differ_make_the_start_unknown(tmp_path, tree):
 def test_assigned_tools_that_agree_keep_the_start(tmp_path, tree):
     _, s = _starts(tmp_path, ASSIGNED.format(a=1, b=1), tree)
     assert s[11].known and s[11].point.upper() == "P1" and s[11].line in (5, 8)
+
+
+def test_the_start_is_put_into_axes_with_the_tool_of_its_paths(tmp_path):
+    """Under TOOL_DATA[1] the start is J (P1 was written from J's forward kinematics); under
+    TOOL_DATA[2] it is other axes: the two branches of the differing case are two positions."""
+    robot = load_robot(None)
+    program, _ = _starts(tmp_path, ASSIGNED.format(a=1, b=1), tree=True)
+    config = load_config(tmp_path / "$config.dat")
+    flagged = program.motions[-1]
+    assert np.allclose(resolve_start(robot, program, flagged, config).axes, J, atol=1e-6)
+    program, _ = _starts(tmp_path, ASSIGNED.format(a=2, b=2), tree=True)
+    other = resolve_start(robot, program, program.motions[-1], config).axes
+    assert np.abs(other - J).max() > 1.0
+    program, _ = _starts(tmp_path, ASSIGNED.format(a=1, b=2), tree=True)
+    ends = [resolve_end(robot, program, m, config)[0].axes for m in program.motions if m.target == "P1"]
+    assert np.allclose(ends[0], J, atol=1e-6) and np.allclose(ends[1], other, atol=1e-6)
 
 
 @pytest.mark.parametrize("tree", [False, True])
