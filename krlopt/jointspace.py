@@ -367,6 +367,19 @@ def _without_status(program: Program, info) -> bool:
             and (agg.number("S") is None or agg.number("T") is None))
 
 
+def _operand_value(program: Program, operand, missing: str, where) -> Aggregate:
+    """The aggregate an operand (krl.model.Operand or Shift: ``literal``, else the declared
+    ``point`` in ``scope``; then its field ``edits``) stands for; ``missing`` is the error when
+    the point is not a declared aggregate."""
+    agg = operand.literal
+    if agg is None:
+        decl = find_point(program, operand.point, operand.scope)
+        if decl is None or not isinstance(decl.value, Aggregate):
+            raise KrlDataError(missing, *where)
+        agg = decl.value
+    return with_edits(agg, operand.edits, None) if operand.edits else agg
+
+
 def compose_operands(program: Program, operands, where) -> Aggregate:
     """The pose of a geometric expression ``A : B : ...`` of constants (krl.model.Operand):
     the frames composed left to right (``$NULLFRAME`` is the identity), with the Status and
@@ -378,14 +391,8 @@ def compose_operands(program: Program, operands, where) -> Aggregate:
     for op in operands:
         if op.literal is None and op.point is None:  # $NULLFRAME
             continue
-        agg = op.literal
-        if agg is None:
-            decl = find_point(program, op.point, op.scope)
-            if decl is None or not isinstance(decl.value, Aggregate):
-                raise KrlDataError(f"{op.point} in the frame expression is not a declared frame", *where)
-            agg = decl.value
-        if op.edits:
-            agg = with_edits(agg, op.edits, None)
+        agg = _operand_value(program, op, f"{op.point} in the frame expression is not a declared frame",
+                             where)
         if any(agg.get(k) is not None for k in AXIS_KEYS):
             raise KrlDataError(f"{op.text} in the frame expression is an axis point, not a frame", *where)
         values = [_finite(agg.get(k, 0.0), f"{op.text}: {k}", where) for k in "XYZABC"]
@@ -425,14 +432,8 @@ def apply_shifts(desc: RobotDescription, program: Program, point: JointPoint, st
         rel = _shift_motion(program, step, motion)
         where = _where(program, None, rel)
         label = f"relative move at line {step.line}"
-        delta = step.literal
-        if delta is None:
-            decl = find_point(program, step.point, step.scope)
-            if decl is None or not isinstance(decl.value, Aggregate):
-                raise KrlDataError(f"{label}: offset {step.point} is not a declared aggregate", *where)
-            delta = decl.value
-        if step.edits:
-            delta = with_edits(delta, step.edits, None)
+        delta = _operand_value(program, step, f"{label}: offset {step.point} is not a declared aggregate",
+                               where)
         keys = {str(k).upper() for k in delta.fields}
         if any(delta.number(f"E{i}") for i in range(1, 7)):
             raise KrlDataError(f"{label}: its offset moves external axes (not followed)", *where)

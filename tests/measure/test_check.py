@@ -191,32 +191,18 @@ def test_a_blended_end_is_forecast_until_the_next_motion_starts(tmp_path):
     """XABLAGE ends C_PTP into PTP XZWISCHEN (samples/palettieren): optimize times it until that
     motion starts (1.239 s, #25 item 2), and check's forecast of the move is optimize's own, not
     its standstill; the rewritten move with a via point is timed the same way."""
-    import shutil
-
-    from krlopt.emit.plan import plan_via_points
-    from krlopt.emit.write import write_atomic
-    from krlopt.krl.parse import parse_program
     from krlopt.measure.check import check
     from krlopt.measure.load import load_measurement
     from krlopt.measure.program import forecast
 
-    orig, out = tmp_path / "orig", tmp_path / "out"
-    shutil.copytree(SAMPLES / "palettieren", orig)
+    orig, out, rec = _xablage_with_a_via(tmp_path)
     report = _run("optimize", orig, "--all-ptp", "--nominal", "-o", tmp_path / "opt", "--no-progress",
                   "--jobs", "1", "--format", "json")
     (planned,) = [m for m in json.loads(report.stdout)["moves"]
                   if m["file"].endswith("Umsetzen.src") and m["line"] == 10]
     assert planned["duration_kind"] == "to_next_motion"
-    shutil.copytree(orig, out)
     move = program_move(orig / "Umsetzen.src", 10, None, orig)
-    program = parse_program(out / "Umsetzen.src")
-    (motion,) = [m for m in program.motions if m.line == 10]
-    edit = plan_via_points(program, [(motion, [float(x) for x in (move.start + move.end) / 2])])
-    write_atomic(out / "Umsetzen.src", edit.src_bytes)
-    write_atomic(program.dat.source.path, edit.dat_bytes)
-    sim = simulate([SimMove(move.end, 1.2, line=10)], start_deg=move.start, module="UMSETZEN")
-    write_trace(tmp_path / "rec", sim.t, sim.q_deg, sim.tau_nm, sim.events)
-    recording = load_measurement(tmp_path / "rec")
+    recording = load_measurement(rec)
     (checked,) = check(recording, recording, orig, out, nominal=True).moves
     assert checked.forecast_duration_kind == "to_next_motion"
     assert checked.forecast_before_s == pytest.approx(planned["duration_before_s"], abs=1e-3)
