@@ -278,6 +278,9 @@ _FRAME_DATA = re.compile(r"^\s*\$(TOOL|BASE|LOAD)\s*=\s*(TOOL|BASE|LOAD)_DATA\s*
 _FRAME_SET = re.compile(r"^[ \t]*\$(TOOL|BASE|LOAD)[ \t]*=(?!=)[ \t]*(.*?)[ \t]*$",
                         re.IGNORECASE | re.MULTILINE)
 AXIS_TYPES = frozenset({"E6AXIS", "AXIS"})
+_BLOCK_OPEN = re.compile(r"^\s*(IF\b.*\bTHEN\b|SWITCH\b|FOR\b|WHILE\b|LOOP\b|REPEAT\b)", re.IGNORECASE)
+_BLOCK_CLOSE = re.compile(r"^\s*(ENDIF|ENDSWITCH|ENDFOR|ENDWHILE|ENDLOOP|UNTIL)\b", re.IGNORECASE)
+_BLOCK_ALT = re.compile(r"^\s*(ELSE|CASE|DEFAULT)\b", re.IGNORECASE)
 
 
 def code_before(program: Program, motion: Motion) -> str:
@@ -290,14 +293,41 @@ def code_before(program: Program, motion: Motion) -> str:
     return "\n".join(line.split(";", 1)[0] for line in lines)
 
 
+class PathDependent(str):
+    """A ``$TOOL``/``$BASE`` whose value in force depends on the path to the motion (the text says
+    why): the last assignment before it lies in a branch or loop the motion is not inside."""
+
+
+def _left_before(text: str, pos: int) -> str | None:
+    """How the block holding ``pos`` is left before the end of ``text`` (the motion): "another
+    branch" when the motion is in a sibling ELSE/CASE, "a branch" when the block ends first, None
+    when the motion is inside the same block (KRL's control statements are one per line)."""
+    depth = 0
+    for line in text[pos:].splitlines()[1:]:
+        if _BLOCK_CLOSE.match(line):
+            depth -= 1
+            if depth < 0:
+                return "a branch or loop that ends before it"
+        elif _BLOCK_ALT.match(line) and depth == 0:
+            return "another branch than it"
+        elif _BLOCK_OPEN.match(line):
+            depth += 1
+    return None
+
+
 def assigned_frames(program: Program, motion: Motion) -> dict[str, int | str]:
     """``$TOOL = TOOL_DATA[n]`` (and BASE, LOAD) set earlier in the motion's routine.
 
     Hand-written code selects tool, base and load by assignment instead of an FDAT; the last
-    assignment before the motion is the one in force.
+    assignment before the motion is the one in force, unless it lies in a branch or loop the
+    motion is not inside: then a tool or base is :class:`PathDependent` (in a sibling branch
+    always; after its block ends, when the routine's assignments before the motion differ).
     """
+    text = code_before(program, motion)
     found: dict[str, int | str] = {}
-    for match in _FRAME_SET.finditer(code_before(program, motion)):
+    last: dict[str, tuple[int, int]] = {}  # kind -> (position, line) of its last assignment
+    seen: dict[str, set] = {}
+    for match in _FRAME_SET.finditer(text):
         what, value = match.group(1).upper(), match.group(2).strip()
         plain = _FRAME_DATA.match(match.group(0))
         if plain and plain.group(1).upper() == plain.group(2).upper():
@@ -306,7 +336,24 @@ def assigned_frames(program: Program, motion: Motion) -> dict[str, int | str]:
             found[what] = 0
         else:  # $TOOL = TOOL_DATA[1] : xOffset, $BASE = FRAME_LOCAL: known only on the controller
             found[what] = value
+        last[what] = (match.start(), text.count("\n", 0, match.start()))
+        seen.setdefault(what, set()).add(found[what])
+    for what in ("TOOL", "BASE"):
+        if what not in last:
+            continue
+        how = _left_before(text, last[what][0])
+        if how is not None and (how.startswith("another") or len(seen[what]) > 1):
+            line = _routine_line(program, motion) + last[what][1]
+            found[what] = PathDependent(f"${what} is set at line {line}, in {how}: which {what.lower()} is "
+                                        "in force depends on the path")
     return found
+
+
+def _routine_line(program: Program, motion: Motion) -> int:
+    """The file line code_before's text starts at."""
+    routine = next((r for r in program.routines if r.name == motion.routine), None)
+    begin = routine.span.start if routine is not None else 0
+    return program.src.text.count("\n", 0, begin) + 1
 
 
 def frames_in_force(program: Program, motion: Motion) -> tuple:
@@ -320,8 +367,12 @@ def frames_in_force(program: Program, motion: Motion) -> tuple:
         tool, base = (None if (v := fdat.value.number(k)) is None else int(v) for k in ("TOOL_NO", "BASE_NO"))
         return tool, base, tool, None
     assigned = assigned_frames(program, motion)
-    computed = [f"${k} = {v}" for k in ("TOOL", "BASE") if isinstance(v := assigned.get(k), str)]
-    problem = f"{' and '.join(computed)} before it: a frame computed on the controller" if computed else None
+    computed = [f"${k} = {v}" for k in ("TOOL", "BASE")
+                if isinstance(v := assigned.get(k), str) and not isinstance(v, PathDependent)]
+    problems = [v for k in ("TOOL", "BASE") if isinstance(v := assigned.get(k), PathDependent)]
+    if computed:
+        problems.insert(0, f"{' and '.join(computed)} before it: a frame computed on the controller")
+    problem = "; ".join(problems) or None
     tool, base = (v if isinstance(v := assigned.get(k), int) else None for k in ("TOOL", "BASE"))
     load = assigned.get("LOAD", tool)
     return tool, base, load if isinstance(load, int) else None, problem

@@ -141,3 +141,57 @@ def test_an_axis_point_is_one_position_whatever_the_tool(tmp_path, tree):
     assert s[11].known and s[11].point.upper() == "XAX"
     _, s = _starts(tmp_path, FDATS.format(a="FT1", b="FT2").replace("PTP P1", "PTP XAX"), tree)
     assert s[15].known and s[15].point.upper() == "XAX"
+
+
+def _end_of_flagged(tmp_path, body: str):
+    """The flagged (last) motion's end in axes under the tool in force, as optimize resolves it."""
+    program, _ = _starts(tmp_path, body, tree=True)
+    return resolve_end(load_robot(None), program, program.motions[-1], load_config(tmp_path / "$config.dat"))
+
+
+def test_the_end_after_branches_that_set_other_tools_is_not_resolved(tmp_path):
+    """After IF ... $TOOL = TOOL_DATA[1] ... ELSE ... $TOOL = TOOL_DATA[2] ... ENDIF the flagged
+    PTP P1 runs with tool 1 on one path and tool 2 on the other: two positions. It was resolved
+    with the last tool in the routine's text (2) on both paths."""
+    with pytest.raises(KrlDataError, match="depends on the path"):
+        _end_of_flagged(tmp_path, _ending_at_p1(ASSIGNED.format(a=1, b=2)))
+
+
+def _ending_at_p1(body: str) -> str:
+    return body.replace("duration=1.2\nPTP P2", "duration=1.2\nPTP P1")
+
+
+def test_the_end_after_branches_that_set_the_same_tool_is_resolved(tmp_path):
+    end, *_ = _end_of_flagged(tmp_path, _ending_at_p1(ASSIGNED.format(a=1, b=1)))
+    assert np.allclose(end.axes, J, atol=1e-6)  # P1 is J's TCP under tool 1
+
+
+def test_a_tool_set_in_another_branch_is_not_the_motions(tmp_path):
+    body = """
+PTP XAX
+IF $IN[1] THEN
+  $TOOL = TOOL_DATA[2]
+  PTP XAX
+ELSE
+  ;@krlopt duration=1.2
+  PTP P1
+ENDIF
+"""
+    with pytest.raises(KrlDataError, match="line 4, in another branch"):
+        _end_of_flagged(tmp_path, body)
+
+
+def test_a_tool_set_in_sequence_is_the_one_in_force(tmp_path):
+    """$TOOL = 2 after $TOOL = 1, both on every path: P1 is resolved under tool 2, other axes than J
+    (P1 is J's TCP under tool 1)."""
+    body = """
+$TOOL = TOOL_DATA[1]
+PTP XAX
+$TOOL = TOOL_DATA[2]
+;@krlopt duration=1.2
+PTP P1
+"""
+    end, *_ = _end_of_flagged(tmp_path, body)
+    assert np.abs(np.asarray(end.axes) - J).max() > 1.0
+    end, *_ = _end_of_flagged(tmp_path, body.replace("TOOL_DATA[2]", "TOOL_DATA[1]"))
+    assert np.allclose(end.axes, J, atol=1e-6)
