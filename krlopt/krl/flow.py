@@ -283,13 +283,17 @@ _BLOCK_CLOSE = re.compile(r"^\s*(ENDIF|ENDSWITCH|ENDFOR|ENDWHILE|ENDLOOP|UNTIL)\
 _BLOCK_ALT = re.compile(r"^\s*(ELSE|CASE|DEFAULT)\b", re.IGNORECASE)
 
 
+def _routine_begin(program: Program, motion: Motion) -> int:
+    """Where the motion's routine begins in the .src text (0 when not found)."""
+    routine = next((r for r in program.routines if r.name == motion.routine), None)
+    return routine.span.start if routine is not None else 0
+
+
 def code_before(program: Program, motion: Motion) -> str:
     """The motion's routine up to the motion, comments stripped (hand-written settings in force)."""
     if program.src is None:
         return ""
-    routine = next((r for r in program.routines if r.name == motion.routine), None)
-    begin = routine.span.start if routine is not None else 0
-    lines = program.src.text[begin:motion.block.start].splitlines()
+    lines = program.src.text[_routine_begin(program, motion):motion.block.start].splitlines()
     return "\n".join(line.split(";", 1)[0] for line in lines)
 
 
@@ -343,17 +347,10 @@ def assigned_frames(program: Program, motion: Motion) -> dict[str, int | str]:
             continue
         how = _left_before(text, last[what][0])
         if how is not None and (how.startswith("another") or len(seen[what]) > 1):
-            line = _routine_line(program, motion) + last[what][1]
+            line = program.src.text.count("\n", 0, _routine_begin(program, motion)) + 1 + last[what][1]
             found[what] = PathDependent(f"${what} is set at line {line}, in {how}: which {what.lower()} is "
                                         "in force depends on the path")
     return found
-
-
-def _routine_line(program: Program, motion: Motion) -> int:
-    """The file line code_before's text starts at."""
-    routine = next((r for r in program.routines if r.name == motion.routine), None)
-    begin = routine.span.start if routine is not None else 0
-    return program.src.text.count("\n", 0, begin) + 1
 
 
 def frames_in_force(program: Program, motion: Motion) -> tuple:
