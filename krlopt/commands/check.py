@@ -42,11 +42,14 @@ def command(before_trace, after_trace, orig, out, robot, time_tolerance, slack_s
     Per via point: the forecast time change and saving (the original and the rewritten program
     simulated as optimize does) beside the measured ones, and a verdict: kept, or "costs +0.12 s,
     over the 0.031 s tolerance: revert". Moves are matched by module and line of the motion
-    info, else by pose. Exits 3 when a via point costs more time than its budget (the time
-    tolerance of the measured original duration, or the move's slack).
+    info, else by pose; the AFTER run must then have gone through OUT's via point by its axis
+    positions, else it is "re-record" (a recording of another via point of that name). Exits 3
+    when a via point costs more time than its budget (the time tolerance of the measured
+    original duration, or the move's slack), 1 when some via point is not recorded or to
+    re-record.
     """
     from ..emit.write import write_atomic
-    from ..measure.check import check
+    from ..measure.check import NOT_RECORDED, RE_RECORD, check
     from ..measure.load import load_measurement
 
     chosen = variant_choice(robot, robust, variant_names)
@@ -68,7 +71,7 @@ def command(before_trace, after_trace, orig, out, robot, time_tolerance, slack_s
     click.echo(json_dumps(document) if fmt == "json" else _table(report))
     if report.to_revert:
         raise SystemExit(EXIT_REVERT)
-    if any(m.verdict == "not recorded" for m in report.moves):
+    if any(m.verdict in (NOT_RECORDED, RE_RECORD) for m in report.moves):
         raise SystemExit(EXIT_PARTIAL)
 
 
@@ -95,9 +98,14 @@ def _table(report) -> str:
                      f"{_f(m.measured_saving_j, '11.1f'):>11} {_f(m.budget_s, '8.3f'):>8}  "
                      f"{m.verdict}: {m.reason}")
     bad = report.to_revert
-    kept = sum(m.verdict == "kept" for m in report.moves)
+    from ..measure.check import KEPT, NOT_RECORDED, RE_RECORD
+
+    kept = sum(m.verdict == KEPT for m in report.moves)
+    other = [m for m in report.moves if m.verdict == RE_RECORD]
+    missing = sum(m.verdict == NOT_RECORDED for m in report.moves)
     lines.append(f"{len(report.moves)} via point(s): {kept} kept, {len(bad)} to revert"
                  + (f" ({', '.join(f'{m.file}:{m.line} {m.via_point}' for m in bad)})" if bad else "")
-                 + (f", {len(report.moves) - kept - len(bad)} not recorded"
-                    if len(report.moves) - kept - len(bad) else ""))
+                 + (f", {len(other)} to re-record (the after recording ran another via point: "
+                    f"{', '.join(f'{m.file}:{m.line} {m.via_point}' for m in other)})" if other else "")
+                 + (f", {missing} not recorded" if missing else ""))
     return "\n".join(lines)

@@ -9,7 +9,10 @@ In AFTER the move runs from the via's start to the move's end. A move that runs 
 is averaged over its runs.
 
 The verdict: the via point is "kept" when the measured time change is within its budget,
-max(time tolerance x the measured original duration, the move's slack), else "revert".
+max(time tolerance x the measured original duration, the move's slack), else "revert". Before
+that, the after recording's run must have gone through the via point OUT holds, by its axis
+positions (:mod:`krlopt.measure.via_pose`): a recording of another via point of the same name
+and line is "re-record", not judged.
 """
 
 from __future__ import annotations
@@ -24,6 +27,8 @@ from .compare import POSE_TOLERANCE_DEG
 from .measure import Measurement
 
 REPORT_KIND = "krlopt check"
+# the verdicts: the via point kept its promise, or not; or the recordings cannot tell
+KEPT, REVERT, NOT_RECORDED, RE_RECORD = "kept", "revert", "not recorded", "re-record"
 ENERGY_MODEL = "dc-bus"
 
 
@@ -64,8 +69,10 @@ class CheckedMove:
     variants: list[str] | None = None
     before: Measured | None = None
     after: Measured | None = None
-    verdict: str = "not recorded"
+    verdict: str = NOT_RECORDED
     reason: str = ""
+    # the after recording's run against OUT's via point (krlopt.measure.via_pose.ViaPoseCheck)
+    via_pose: dict | None = None
 
     @property
     def forecast_change_s(self) -> float:
@@ -106,7 +113,7 @@ class CheckReport:
 
     @property
     def to_revert(self) -> list[CheckedMove]:
-        return [m for m in self.moves if m.verdict == "revert"]
+        return [m for m in self.moves if m.verdict == REVERT]
 
     def to_dict(self) -> dict:
         return {"report": REPORT_KIND, "before": self.before, "after": self.after, "orig": self.orig,
@@ -170,16 +177,46 @@ def measured(measurement: Measurement, module: str, lines: list[set[int]], start
                     len(runs), how, (int(first), int(last)))
 
 
-PATH_TOLERANCE_DEG = 5.0  # a recorded rewritten move farther than this from OUT's path ran another via
+def via_pose(measurement: Measurement, samples: tuple[int, int], written_after, robot,
+             forecast_q_deg=None, via_point: str = ""):
+    """Whether the recorded run (``samples``) went through the via point OUT holds, by its axis
+    positions (:mod:`krlopt.measure.via_pose`), not by the name or line it was matched by."""
+    from ..motion.base import VIA_APPROX
+    from ..motion.controller import motion_parameters
+    from ..robot.description import load_robot
+    from .axis_segment import standstill_tolerance
+    from .via_pose import via_pose_check
 
-
-def path_deviation_deg(measurement: Measurement, samples: tuple[int, int], forecast_q_deg) -> float:
-    """How far the recorded run leaves the forecast path in joint space, time-free: the largest,
-    over the forecast's samples, of the smallest max-abs axis distance to any recorded sample."""
+    desc = robot if hasattr(robot, "raw") else load_robot(robot)
     recorded = np.degrees(measurement.signals.q_rad[samples[0]:samples[1] + 1])
-    path = np.asarray(forecast_q_deg)[:: max(1, len(forecast_q_deg) // 200)]
-    distance = np.abs(path[:, None, :] - recorded[None, :, :]).max(axis=2)
-    return float(distance.min(axis=1).max())
+    noise = standstill_tolerance(recorded, motion_parameters(desc).standstill_tolerance_deg)
+    context = written_after.context
+    return via_pose_check(recorded, written_after.start, written_after.via,
+                          written_after.via_approx or VIA_APPROX, desc, via_point=via_point,
+                          forecast_deg=forecast_q_deg, noise_deg=noise, tool=context.tool,
+                          tool_known=context.problem is None)
+
+
+def blended_without_motion_info(measurement: Measurement, run, written, next_motion) -> str | None:
+    """Why a move whose end blends into the next motion cannot be found in a recording without
+    motion info (None: it has motion info, or the move's end does not blend into a known motion).
+
+    Without a standstill between them the two motions are one recorded move, and the axis
+    positions do not tell where the next one starts: the blend superposes both motions, so the
+    path leaves the move's straight line only as the next motion picks up speed, later than it
+    starts by a time that depends on the next motion's direction and profile (none at all when it
+    goes on in the move's direction). That error would differ between the original and the
+    rewritten move, which approach the end from different directions, and a via point's time
+    budget is a few hundredths of a second: splitting by pose is not sound, so check does not."""
+    from ..motion.timing import TO_NEXT_MOTION, _blend, duration_kind
+
+    if duration_kind(run) != TO_NEXT_MOTION or any(m.info is not None for m in measurement.moves):
+        return None
+    label = getattr(next_motion, "label", None) or "the next motion"
+    return (f"its end blends ({_blend(written.approx)}) into {label}, and {measurement.path} has no motion "
+            "info (a CSV/RSI log, or KUKA.Trace without _PROG.TXT): the two motions are one recorded move, "
+            "and where the next one starts (the forecast's end of this move) is not in the axis positions; "
+            "record it with KUKA.Trace and its _PROG.TXT: the next motion's START event times it")
 
 
 def via_moves(orig: Path, out: Path):
@@ -274,27 +311,33 @@ def check(before: Measurement, after: Measurement, orig: Path, out: Path, *, rob
                                  written_after.start, written_after.end, pose_tolerance)
         other_via = None
         if checked.after is not None and checked.after.samples is not None:
-            off = path_deviation_deg(after, checked.after.samples, fa.q)
-            if off > PATH_TOLERANCE_DEG:
-                checked.after = None
-                other_via = (f"the after recording leaves OUT's path by up to {off:.1f} deg (more than "
-                             f"{PATH_TOLERANCE_DEG:g}): it ran another via point than {checked.via_point}")
+            pose = via_pose(after, checked.after.samples, written_after, robot, fa.q, checked.via_point)
+            checked.via_pose = pose.to_dict()
+            if not pose.ok:
+                checked.after = None  # the figures are another via point's
+                other_via = pose.reason()
         flag = move_orig.flag.options if move_orig.flag is not None else {}
         slack = float(flag.get("slack", slack_s))
         missing = [name for name, m in (("before", checked.before), ("after", checked.after)) if m is None]
         if other_via:
-            checked.reason = other_via
+            checked.verdict, checked.reason = RE_RECORD, other_via
         elif missing:
             checked.reason = f"not found in the {' and '.join(missing)} recording (by line or by pose)"
+            sides = (("before", before, fb, written_before, next_before),
+                     ("after", after, fa, written_after, next_after))
+            unsplit = [why for name, rec, run, written, nxt in sides
+                       if name in missing and (why := blended_without_motion_info(rec, run, written, nxt))]
+            if unsplit:
+                checked.reason += ": " + "; ".join(unsplit)
         else:
             budget = max(time_tolerance * checked.before.duration_s, slack)
             checked.budget_s = budget
             change = checked.measured_change_s
             if change > budget:
-                checked.verdict = "revert"
+                checked.verdict = REVERT
                 checked.reason = f"costs {change:+.3f} s, over the {budget:.3f} s tolerance: revert"
             else:
-                checked.verdict = "kept"
+                checked.verdict = KEPT
                 checked.reason = f"{change:+.3f} s, within the {budget:.3f} s tolerance"
         if not nominal:
             _forecast_ranges(checked, written_before, written_after, robot, variants,

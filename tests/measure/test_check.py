@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import shutil
 
+import numpy as np
 import pytest
 from click.testing import CliRunner
 
@@ -173,7 +174,9 @@ def test_the_forecast_carries_its_range_over_the_controller_variants(tmp_path):
 def test_a_recording_of_another_via_point_is_not_compared(tmp_path):
     """samples/traces/kuka's AFTER recording ran the nominal via (--nominal); OUT optimised by the
     robust default holds another via on the same lines (A4 -34 against -69 deg): matched by line
-    alone it was compared and judged, now it is named as a recording of another via point."""
+    alone it was compared and judged, now it is named as a recording of another via point, to
+    re-record, and check exits 1 (not "all kept"). The recording of the same via passes its pose
+    check: within 0.4 deg of where the blend may begin, against a resolution of about 0.75 deg."""
     cell, traces = SAMPLES / "kleben_seitenwand", SAMPLES / "traces" / "kuka"
     runner = CliRunner()
     for name, extra in (("robust", []), ("nominal", ["--nominal"])):
@@ -183,8 +186,45 @@ def test_a_recording_of_another_via_point_is_not_compared(tmp_path):
             "--format", "json", "--nominal"]
     other = json.loads(runner.invoke(cli, [*args, "--out", str(tmp_path / "robust")]).stdout)["moves"][0]
     same = json.loads(runner.invoke(cli, [*args, "--out", str(tmp_path / "nominal")]).stdout)["moves"][0]
-    assert other["verdict"] == "not recorded" and "another via point" in other["reason"]
+    assert other["verdict"] == "re-record" and other["after"] is None
+    assert "the recording's via is not this program's via: re-record" in other["reason"]
+    assert other["via_pose"]["passes_deg"] > 10 * other["via_pose"]["tolerance_deg"]
     assert same["verdict"] == "revert" and same["after"] is not None
+    # C_DIS 500: the TCP comes within 500 mm at 63 % of the way, after the middle
+    assert same["via_pose"]["ok"] and 0.6 < same["via_pose"]["fraction"] < 0.65
+    assert same["via_pose"]["passes_deg"] < 0.4 < same["via_pose"]["tolerance_deg"] < 0.8
+    table = [a for a in args if a not in ("--format", "json")]
+    result = runner.invoke(cli, [*table, "--out", str(tmp_path / "robust")])
+    assert result.exit_code == 1 and "0 kept, 0 to revert, 1 to re-record" in result.stdout
+
+
+def test_a_recording_of_an_earlier_via_of_the_same_name_is_re_record(out, tmp_path):
+    """The stale pair of stop 23: the AFTER recording ran a via point of the same name and line
+    2 deg away on A1 (optimize had moved it since). Its path stays within 5 deg of OUT's, so the
+    former path test judged it "kept" (exit 0); by the via's pose it is another via: re-record,
+    exit 1. The recording of OUT's own via is still kept."""
+    a, b, a2, b2 = _poses(out)
+    plan_a, plan_b = 2.6, 1.4
+    before = simulate([SimMove(a.end, plan_a, line=10), SimMove(b.start, 1.0, line=12),
+                       SimMove(b.end, plan_b, line=15)], start_deg=a.start, module="UMSETZEN", seed=4)
+    stale = a2.via + np.array([2.0, 0, 0, 0, 0, 0])
+    half_a, half_b = (plan_a - 0.15) / 2, (plan_b - 0.12) / 2
+    after = simulate([SimMove(stale, half_a, pause_s=0.0, line=9), SimMove(a2.end, half_a, line=11),
+                      SimMove(b.start, 1.0, line=13),
+                      SimMove(b2.via, half_b, pause_s=0.0, line=16), SimMove(b2.end, half_b, line=17)],
+                     start_deg=a.start, module="UMSETZEN", seed=5)
+    for name, sim in (("before", before), ("after", after)):
+        write_trace(tmp_path / name, sim.t, sim.q_deg, sim.tau_nm, sim.events)
+    result = _run("check", tmp_path / "before", tmp_path / "after", "--orig", _orig(out), "--out", out,
+                  "--format", "json")
+    assert result.exit_code == 1, result.output
+    by_line = {m["line"]: m for m in json.loads(result.stdout)["moves"]}
+    assert by_line[11]["verdict"] == "re-record" and "re-record" in by_line[11]["reason"]
+    assert by_line[17]["verdict"] == "kept"
+    # how far the stale run misses: its line to the via points 2 deg off on A1, so at the
+    # fraction where the blend may begin it is at most that fraction of 2 deg away
+    pose = by_line[11]["via_pose"]
+    assert pose["tolerance_deg"] < pose["passes_deg"] <= 2.0 * pose["fraction"] + 1e-3
 
 
 def test_a_blended_end_is_forecast_until_the_next_motion_starts(tmp_path):
@@ -295,3 +335,73 @@ def test_measure_program_keeps_an_exact_stop_to_standstill(tmp_path):
     assert cmp["forecast_duration_kind"] == TO_STANDSTILL
     assert cmp["simulated_duration_s"] == float(run.duration_s)
     assert cmp["simulated_j"]["dc-bus"] == float(run.energies["dc-bus"])
+
+
+def test_where_a_blend_may_begin_on_the_line():
+    """The earliest blend start of krlopt.measure.via_pose, against the rules it encodes
+    (domain.md section 8), computed here independently: an exact stop is reached (1); C_PTP
+    begins where the leading axis has CPTP % of $APO_DIS_PTP to go, never before the middle;
+    C_DIS where the flange is within APO_DIST mm of the target (the kinematics' own forward
+    transform), never before the middle; C_VEL (speed, not pose) at the middle."""
+    from krlopt.measure.via_pose import earliest_blend_fraction
+    from krlopt.motion.base import Approximation
+    from krlopt.motion.controller import motion_parameters
+    from krlopt.robot.description import load_robot
+    from krlopt.robot.kinematics import tcp_positions
+
+    desc = load_robot(None)
+    start = np.array([-60.0, -80.0, 100.0, -60.0, -50.0, 50.0])
+    via = np.array([30.0, -100.0, 95.0, 0.0, 10.0, 0.0])
+    assert earliest_blend_fraction(desc, start, via, Approximation()) == 1.0
+    assert earliest_blend_fraction(desc, start, via, Approximation("cvel", 50)) == 0.5
+    par = motion_parameters(desc)
+    lead = int(np.argmax(np.abs(via - start) / par.speed_deg_s))
+    expected = 1 - 0.1 * par.apo_dis_ptp_deg[lead] / abs(via[lead] - start[lead])
+    assert expected > 0.5
+    assert earliest_blend_fraction(desc, start, via, Approximation("cptp", 10)) == pytest.approx(expected)
+    assert earliest_blend_fraction(desc, start, via, Approximation("cptp", 100)) == 0.5
+    s = earliest_blend_fraction(desc, start, via, Approximation("cdis", 200))
+    assert s > 0.5
+    at, end = tcp_positions(desc, np.array([start + s * (via - start), via]))
+    assert np.linalg.norm(at - end) == pytest.approx(200, abs=2)
+    assert earliest_blend_fraction(desc, start, via, Approximation("cdis", 5000)) == 0.5
+    assert earliest_blend_fraction(desc, start, via, Approximation("cdis", 200), tool_known=False) == 0.5
+
+
+def test_a_blended_end_without_motion_info_says_why_it_is_not_split(tmp_path):
+    """XABLAGE ends C_PTP into XZWISCHEN (line 12): recorded without motion info (KUKA.Trace
+    without _PROG.TXT) the two motions run without a standstill between them and are one recorded
+    move. check does not split them by pose (the next motion's start is not in the axis
+    positions) and says so, naming the blend, the next motion and the recording that would do."""
+    orig, out, _ = _xablage_with_a_via(tmp_path)
+    move = program_move(orig / "Umsetzen.src", 10, None, orig)
+    zwischen = program_move(orig / "Umsetzen.src", 12, None, orig)
+    rewritten = program_move(out / "Umsetzen.src", 11, None, out)
+    poses = {"before": [move.start, move.end, zwischen.end],
+             "after": [move.start, rewritten.via, move.end, zwischen.end]}
+    for name, points in poses.items():
+        t, q = _blended_run(points)
+        write_trace(tmp_path / name, t, q, None, prog=False)
+    result = _run("check", tmp_path / "before", tmp_path / "after", "--orig", orig, "--out", out,
+                  "--format", "json", "--nominal")
+    assert result.exit_code == 1, result.output
+    (checked,) = json.loads(result.stdout)["moves"]
+    assert checked["verdict"] == "not recorded"
+    reason = checked["reason"]
+    assert "not found in the before and after recording" in reason
+    assert "its end blends (C_PTP" in reason and "XZWISCHEN" in reason and "no motion info" in reason
+    assert "record it with KUKA.Trace and its _PROG.TXT" in reason
+
+
+def _blended_run(points, duration=1.0, switch=0.6, step=0.002):
+    """A stand-in for blended PTP motions through ``points``: each motion a synchronous
+    rest-to-rest profile (trace_sim.profile), the next one starting at ``switch`` of the last,
+    their displacements summed (no standstill between them), at rest 0.3 s before and after."""
+    from .trace_sim import profile
+
+    begins = 0.3 + switch * duration * np.arange(len(points) - 1)
+    t = np.arange(0.0, begins[-1] + duration + 0.6, step)
+    q = np.tile(np.asarray(points[0], float), (len(t), 1))
+    for begin, a, b in zip(begins, points, points[1:], strict=False):
+        q = q + (np.asarray(b) - np.asarray(a)) * profile((t - begin) / duration)[:, None]
+    return t, q
