@@ -353,22 +353,112 @@ def assigned_frames(program: Program, motion: Motion) -> dict[str, int | str]:
     return found
 
 
+_IPO_MODE_SET = re.compile(r"^[ \t]*\$IPO_MODE[ \t]*=(?!=)[ \t]*(.*?)[ \t]*$", re.IGNORECASE | re.MULTILINE)
+_IPO_MODE_WITH = re.compile(r"\$IPO_MODE\s*=\s*#TCP\b", re.IGNORECASE)
+EXTERNAL_TCP = "external-TCP mode (the tool is stationary and the base is on the flange)"
+_NOT_MODELLED = "which krlopt does not model: a Cartesian point of this move is not put into axes"
+
+
+def _fdat_of(program: Program, motion: Motion, in_tree: bool = False):
+    """The motion's FDAT declaration (FDAT_ACT=..., else F + the X-point's name), or None; with
+    ``in_tree``, also a GLOBAL one of the tree or the program's $config.dat (FHOME)."""
+    find = program.find_point
+    if in_tree and program.tree is not None:
+        others = tree_finder(program.tree, program)
+        find = lambda name: program.find_point(name) or others(name)  # noqa: E731
+    fdat = find(motion.fdat) if motion.fdat else None
+    if fdat is None and motion.target and motion.target.upper().startswith("X"):
+        fdat = find("F" + motion.target[1:])
+    return fdat if fdat is not None and isinstance(fdat.value, Aggregate) else None
+
+
+def _decl_place(program: Program, decl) -> str:
+    dat = program.dat
+    path = dat.source.path if dat is not None and any(d is decl for d in dat.declarations) else (
+        program.src.path if program.src is not None else None)
+    return f"line {decl.span.line}" + (f" of {Path(path).name}" if path is not None else "")
+
+
+def _src_place(program: Program, text: str, pos: int, first_line: int = 1) -> str:
+    """"line N of NAME.src" for position ``pos`` of ``text``, a part of the .src (its lines kept)
+    that begins on line ``first_line``."""
+    path = program.src.path
+    name = Path(path).name if path else program.name
+    return f"line {first_line + text.count(chr(10), 0, pos)} of {name}"
+
+
+def external_tcp(program: Program, motion: Motion) -> str | None:
+    """Why the motion may run in external-TCP mode (``$IPO_MODE = #TCP``), naming the file, the
+    line and the setting; None when it runs with the base (``#BASE``, the default).
+
+    The mode in force is the FDAT's ``IPO_FRAME`` where the motion has one (its inline form sets
+    ``$IPO_MODE`` from it), else ``WITH $IPO_MODE = #TCP`` on the statement, else the last
+    ``$IPO_MODE = ...`` before it in its routine, by the conservative rule of
+    :func:`assigned_frames` (in a sibling branch, or in a block that ended before it while the
+    routine's assignments differ: not known). With none of these, a mode other than ``#BASE``
+    set anywhere else in the file may be in force (through a call, or a loop back): not known."""
+    fdat = _fdat_of(program, motion, in_tree=True)
+    mode = fdat.value.get("IPO_FRAME") if fdat is not None else None
+    if isinstance(mode, str) and mode.strip():
+        if mode.strip().upper() == "#TCP":
+            return (f"{fdat.name} at {_decl_place(program, fdat)} has IPO_FRAME #TCP: {EXTERNAL_TCP}, "
+                    f"{_NOT_MODELLED}")
+        if motion.inline_form is not None or motion.fdat or "SIPO_MODE" in motion.text.upper():
+            return None  # the inline form sets $IPO_MODE from its FDAT; a plain statement does not
+    if program.src is None:
+        return None
+    if _IPO_MODE_WITH.search(motion.text.split(";", 1)[0]):
+        where = _src_place(program, "", 0, motion.line)
+        return f"WITH $IPO_MODE = #TCP at {where}: {EXTERNAL_TCP}, {_NOT_MODELLED}"
+    text = code_before(program, motion)
+    sets = list(_IPO_MODE_SET.finditer(text))
+    if not sets:
+        whole = _uncommented(program.src.text)
+        other = next((m for m in _IPO_MODE_SET.finditer(whole) if m.group(1).strip().upper() != "#BASE"),
+                     None)
+        if other is None:
+            return None
+        where = _src_place(program, whole, other.start())
+        return (f"$IPO_MODE = {other.group(1).strip()} at {where}, and neither "
+                "the move's FDAT nor its routine before it sets the mode: the move may run in "
+                f"{EXTERNAL_TCP} (through a call or a loop), {_NOT_MODELLED}")
+    last = sets[-1]
+    first_line = program.src.text.count("\n", 0, _routine_begin(program, motion)) + 1
+    value, where = last.group(1).strip(), _src_place(program, text, last.start(), first_line)
+    how = _left_before(text, last.start())
+    if how is not None and (how.startswith("another") or len({m.group(1).strip().upper() for m in sets}) > 1):
+        return (f"$IPO_MODE is set at {where}, in {how}: whether the move runs in {EXTERNAL_TCP} depends on "
+                f"the path, {_NOT_MODELLED}")
+    if value.upper() == "#BASE":
+        return None
+    if value.upper() == "#TCP":
+        return f"$IPO_MODE = #TCP at {where}: {EXTERNAL_TCP}, {_NOT_MODELLED}"
+    return (f"$IPO_MODE = {value} at {where}: a mode computed on the controller, perhaps {EXTERNAL_TCP}, "
+            f"{_NOT_MODELLED}")
+
+
+def _uncommented(text: str) -> str:
+    return "\n".join(line.split(";", 1)[0] for line in text.splitlines())
+
+
 def frames_in_force(program: Program, motion: Motion) -> tuple:
     """(tool, base, load numbers, problem) a motion moves with: its FDAT (as the pendant's inline
     forms set them, with the load of the tool's number), else ``$TOOL/$BASE/$LOAD`` assignments
-    before it; a number is None when nothing sets it, ``problem`` says why a frame is not known."""
-    fdat = program.find_point(motion.fdat) if motion.fdat else None
-    if fdat is None and motion.target and motion.target.upper().startswith("X"):
-        fdat = program.find_point("F" + motion.target[1:])
-    if fdat is not None and isinstance(fdat.value, Aggregate):
+    before it; a number is None when nothing sets it, ``problem`` says why a frame is not known
+    (a computed or path-dependent frame, or external-TCP mode: :func:`external_tcp`)."""
+    tcp = external_tcp(program, motion)
+    fdat = _fdat_of(program, motion)
+    if fdat is not None:
         tool, base = (None if (v := fdat.value.number(k)) is None else int(v) for k in ("TOOL_NO", "BASE_NO"))
-        return tool, base, tool, None
+        return tool, base, tool, tcp
     assigned = assigned_frames(program, motion)
     computed = [f"${k} = {v}" for k in ("TOOL", "BASE")
                 if isinstance(v := assigned.get(k), str) and not isinstance(v, PathDependent)]
     problems = [v for k in ("TOOL", "BASE") if isinstance(v := assigned.get(k), PathDependent)]
     if computed:
         problems.insert(0, f"{' and '.join(computed)} before it: a frame computed on the controller")
+    if tcp:
+        problems.append(tcp)
     problem = "; ".join(problems) or None
     tool, base = (v if isinstance(v := assigned.get(k), int) else None for k in ("TOOL", "BASE"))
     load = assigned.get("LOAD", tool)
