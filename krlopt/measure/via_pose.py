@@ -91,10 +91,10 @@ def earliest_blend_fraction(desc, start_deg, via_deg, approx, tool=None, tool_kn
         if travel > 0:
             fraction = max(fraction, 1.0 - approx.value / 100.0 * float(par.apo_dis_ptp_deg[lead]) / travel)
     elif approx.mode == "cdis" and tool_known:
-        from ..motion.controller import _tcp_positions
+        from ..robot.kinematics import tcp_positions
 
         s = np.linspace(0.0, 1.0, _LINE_SAMPLES)
-        pos = _tcp_positions(desc, start + s[:, None] * delta, tool)
+        pos = tcp_positions(desc, start + s[:, None] * delta, tool=tool)
         within = np.flatnonzero(np.linalg.norm(pos - pos[-1], axis=1) < approx.value)
         if within.size:
             fraction = max(fraction, float(s[within[0]]))

@@ -405,3 +405,31 @@ def _blended_run(points, duration=1.0, switch=0.6, step=0.002):
     for begin, a, b in zip(begins, points, points[1:], strict=False):
         q = q + (np.asarray(b) - np.asarray(a)) * profile((t - begin) / duration)[:, None]
     return t, q
+
+
+def test_an_exact_stop_via_must_be_reached_within_the_recordings_resolution():
+    """An exact-stop via is reached at rest: a run that stops on it passes; one that stops 0.1 deg
+    away on A2 (ten times the 0.01 deg standstill tolerance, with no travel at rest) misses it,
+    though it would pass the blend's allowance of a C_DIS via."""
+    from krlopt.measure.via_pose import via_pose_check
+    from krlopt.motion.base import Approximation
+    from krlopt.robot.description import load_robot
+
+    from .trace_sim import profile
+
+    desc = load_robot(None)
+    start, via = np.array([0.0, -90.0, 90.0, 0.0, 30.0, 0.0]), np.array([40.0, -70.0, 80.0, 20.0, 10.0, 30.0])
+    u = np.concatenate([profile(np.linspace(0, 1, 300)), np.ones(50)])
+
+    def run(to):
+        return start + (to - start) * u[:, None]
+
+    off = via + np.array([0, 0.1, 0, 0, 0, 0])
+    exact = Approximation()
+    assert via_pose_check(run(via), start, via, exact, desc, noise_deg=0.01).ok
+    missed = via_pose_check(run(off), start, via, exact, desc, via_point="XVia", noise_deg=0.01)
+    assert not missed.ok and missed.fraction == 1.0
+    assert missed.tolerance_deg < 0.03 < missed.passes_deg <= 0.1 + 1e-9
+    assert "OUT's XVia (an exact stop: the via itself)" in missed.reason()
+    blended = via_pose_check(run(off), start, via, Approximation("cdis", 500), desc, noise_deg=0.01)
+    assert blended.via_distance_deg < blended.via_allowance_deg
