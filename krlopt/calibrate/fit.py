@@ -11,8 +11,9 @@ the structural choices the trace can tell apart (the filter's form, and the blen
 blends) are fitted each and the best is kept; so is which axis group leads (the first fit is
 repeated with each group out of the lead). Uncertainties are one standard deviation from the
 Jacobian at the solution, cov = s^2 (J^T J)^-1 with s^2 the residual variance. A constant the
-recordings bound from below only is written as the description's own estimate clipped to that
-bound (:func:`one_sided`), both ends going into the variant set (:mod:`.narrow`).
+recordings bound from below only is written as the median of the description's prior for it
+(its own estimate, with the uncertainty its [calibration_prior] states) given that bound
+(:func:`one_sided`), both ends going into the variant set (:mod:`.narrow`).
 
 Joint friction (Coulomb and viscous per axis) is fitted separately and linearly where torques
 were recorded: measured torque minus the rigid-body model's (RNEA on the recorded angles, speeds
@@ -422,9 +423,10 @@ def calibrate(recordings_and_runs, desc, forms=FORMS, blends=None) -> Calibratio
     share, open_constants = float(x[0]), []
     if np.isfinite(sigma[0]):
         constants.append(Constant("acc_torque_share", share, float(sigma[0]), ""))
-    else:  # one-sided: every share above the bound fits alike; written: the base's, clipped to it
+    else:  # one-sided: every share above the bound fits alike; written: the prior's median above it
         bound, note = _share_bound(prob, x)
-        share, note = one_sided(prob.base.acc_torque_share, bound, share, note, "{:.4g}")
+        share, note = one_sided(prob.base.acc_torque_share, bound, share, note, "{:.4g}",
+                                log_sigma=prior_sigma(desc, "acc_torque_share_log_sigma"))
         x = x.copy()
         x[0] = share
         par = prob.params(x)
@@ -458,7 +460,7 @@ def calibrate(recordings_and_runs, desc, forms=FORMS, blends=None) -> Calibratio
         if i in seen:  # within a factor e
             constants.append(Constant(f"acceleration_cap_deg_s2[A{i + 1}]", float(caps[i]),
                                       float(caps[i] * sigma[1 + n]), "deg/s^2"))
-        else:  # not seen: at least what the axis used; written: the description's estimate, clipped to it
+        else:  # not seen: at least what the axis used; written: the estimate's median above that
             bound = max(float(used[i]), CAP_BOUNDS[0])
             caps[i], note = one_sided(cap_prior(desc, prob.base, i, seen), bound, bound,
                                       f"not seen: it never limited a recorded motion; at least {bound:.1f}, "
@@ -466,7 +468,8 @@ def calibrate(recordings_and_runs, desc, forms=FORMS, blends=None) -> Calibratio
                                       "the description's estimate (its [motion] cap, else its [planning] "
                                       "acceleration) scaled as the seen caps of A4-A6 compare with theirs"
                                       if seen else "the description's estimate (its [motion] cap, else its "
-                                      "[planning] acceleration)")
+                                      "[planning] acceleration)",
+                                      log_sigma=prior_sigma(desc, "acceleration_cap_log_sigma"))
             open_constants.append((f"acceleration_cap_deg_s2[A{i + 1}]", "acceleration_cap_deg_s2", i,
                                    float(caps[i]), float("inf"), bound))
             constants.append(Constant(f"acceleration_cap_deg_s2[A{i + 1}]", float(caps[i]), None, "deg/s^2",
@@ -518,21 +521,61 @@ def calibrate(recordings_and_runs, desc, forms=FORMS, blends=None) -> Calibratio
                              open_constants)
 
 
-def one_sided(prior, bound, fallback, note, form, what="the description's value") -> tuple[float, str]:
-    """The value written for a constant the recordings bound from below only: the description's
-    own estimate (its prior, ``what`` says which) clipped to the bound, the forecast's best
-    estimate where the data cannot tell (the bound itself is biased: the truth lies above it by
-    however much the constant missed limiting a recorded run). (value, note with what was written
-    and why.) ``bound`` None: the data bounds it nowhere; the prior, else ``fallback``."""
+def one_sided(prior, bound, fallback, note, form, what="the description's value",
+              log_sigma=None) -> tuple[float, str]:
+    """The value written for a constant the recordings bound from below only: the median of the
+    description's prior for it given the bound, the forecast's best estimate where the data cannot
+    tell (the bound itself is biased: the truth lies above it by however much the constant missed
+    limiting a recorded run). The prior is log-normal about the description's own estimate
+    (``prior``; ``what`` says which) with ``log_sigma`` (the description's [calibration_prior]),
+    truncated at the bound (:func:`truncated_median`); the median, not the mean, as a forecast's
+    duration is monotone in the constant: it is then as likely too long as too short. Without a
+    ``log_sigma`` the prior clipped to the bound. (value, note with what was written and why.)
+    ``bound`` None: the data bounds it nowhere; the prior, else ``fallback``."""
+    known = prior is not None and np.isfinite(prior) and prior > 0
     if bound is None:
-        value = float(prior) if prior is not None and np.isfinite(prior) else float(fallback)
+        value = float(prior) if known else float(fallback)
         return value, note + f"; written {form.format(value)}, {what}"
-    if prior is not None and np.isfinite(prior) and prior > bound:
+    if known and log_sigma:
+        value = truncated_median(prior, log_sigma, bound)
+        return value, note + (f"; written {form.format(value)}, the median of {what} ({form.format(prior)}, "
+                              f"log-normal, sigma {log_sigma:g} in log: [calibration_prior]) given that "
+                              "bound; the variants bound_... and open_... run both ends")
+    if known and prior > bound:
         return float(prior), note + (f"; written {form.format(prior)}, {what} (inside what fits alike); "
                                      "the variants bound_... and open_... run both ends")
     below = "none" if prior is None else form.format(prior)
     return float(bound), note + (f"; written at that bound ({what}, {below}, lies below it), the variant "
                                  "open_... runs the other end")
+
+
+def truncated_median(center, log_sigma, bound) -> float:
+    """The median of a log-normal (median ``center``, ``log_sigma`` in log) given that it is at
+    least ``bound``: where the prior's mass above the bound halves (far in the tail, where the
+    survival function underflows, by its logarithm: the median then lies within ln 2 / z of z)."""
+    from scipy.optimize import brentq
+    from scipy.stats import norm
+
+    z = (np.log(bound) - np.log(center)) / log_sigma
+    if z < 5.0:
+        x = norm.isf(0.5 * norm.sf(z))
+    else:
+        x = brentq(lambda y: norm.logsf(y) - norm.logsf(z) + np.log(2.0), z, z + 1.0, xtol=1e-12)
+    return float(max(center * np.exp(log_sigma * x), bound))
+
+
+def prior_sigma(desc, key) -> float | None:
+    """The description's uncertainty of its own estimate of a constant ([calibration_prior]
+    ``key``, one standard deviation in log), or None where it states none."""
+    value = desc.raw.get("calibration_prior", {}).get(key)
+    if value is None:
+        return None
+    if not (isinstance(value, int | float) and 0 < value < 5):
+        from ..errors import RobotError
+
+        raise RobotError(f"{desc.path}: [calibration_prior] {key} = {value!r}: one standard deviation in "
+                         "log, a number in (0, 5)")
+    return float(value)
 
 
 def cap_prior(desc, base, axis, seen=None) -> float | None:

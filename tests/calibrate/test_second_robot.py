@@ -44,7 +44,9 @@ def test_the_second_robot_is_found_where_its_recording_shows_it(second_robot, se
     assert share["sigma"] is not None and share["value"] == pytest.approx(c.share_main, rel=0.03)
     assert by_name["acceleration_cap_deg_s2[A4]"]["value"] == pytest.approx(c.cap_deg_s2[3], rel=0.03)
     assert by_name["acceleration_cap_deg_s2[A6]"]["sigma"] is None  # never reached: a lower bound
-    assert by_name["acceleration_cap_deg_s2[A6]"]["value"] <= c.cap_deg_s2[5]
+    a6 = by_name["acceleration_cap_deg_s2[A6]"]  # at least ... (the bound is below the robot's)
+    assert float(a6["note"].split("at least ")[1].split(",")[0]) <= c.cap_deg_s2[5]
+    assert a6["value"] == pytest.approx(c.cap_deg_s2[5], rel=0.03)  # written 431, the robot's 430
     for run in doc["residuals"]:
         assert run["rms_deg"] < 0.03 and abs(run["duration_model_s"] - run["duration_measured_s"]) < 0.01
 
@@ -54,7 +56,8 @@ def test_eight_unseen_via_programs_hold_on_the_second_robot(second_robot, second
     constants the recording shows; WRIST -> HOME is led by the A6 cap the recording never reaches
     (at least 379, the robot's 430). Written at that bound it was +0.039 s (a miss); written as the
     description's own estimate clipped to the bound ([planning] 400, scaled as the seen A4 and A5
-    compare with theirs: 425) it is +0.008 s. On every program the robot also lies within the
+    compare with theirs: 425) it is +0.008 s; as that estimate's median above the bound (431)
+    +0.004 s. On every program the robot also lies within the
     range of the overlay's variant set."""
     from tools.synthetic_robot import Move
 
@@ -73,12 +76,15 @@ def test_eight_unseen_via_programs_hold_on_the_second_robot(second_robot, second
 
 def test_an_unseen_cap_is_written_as_the_descriptions_estimate_clipped_to_its_bound(second_overlay):
     """A6 never limits a recorded run: the recording says only "at least" (the largest acceleration
-    A6 used). The value written is the base description's own estimate of A6 (it has no [motion]
-    cap: its [planning] 400 deg/s^2), scaled as the seen caps of the group (A4, A5) compare with
-    their own estimates (260 each; the geometric mean of the ratios), clipped to that bound. Both
+    A6 used). The value written is the median above that bound of a log-normal prior about the base
+    description's own estimate of A6 (it has no [motion] cap: its [planning] 400 deg/s^2, scaled as
+    the seen caps of the group (A4, A5) compare with their own estimates, 260 each: the geometric
+    mean of the ratios), its spread the base's [calibration_prior] acceleration_cap_log_sigma. Both
     ends of what fits alike stay in the variant set (bound_cap_A6 at the bound, open_cap_A6 without
     a cap), so the robust optimisation acts on the whole range."""
     import tomllib
+
+    from scipy.stats import lognorm
 
     from krlopt.robot.description import load_robot
 
@@ -91,8 +97,9 @@ def test_an_unseen_cap_is_written_as_the_descriptions_estimate_clipped_to_its_bo
     scale = (by_name["acceleration_cap_deg_s2[A4]"]["value"] / 260.0
              * by_name["acceleration_cap_deg_s2[A5]"]["value"] / 260.0) ** 0.5
     assert bound < 400.0 * scale
-    assert a6["sigma"] is None and a6["value"] == pytest.approx(400.0 * scale, rel=1e-6)
-    assert doc["motion"]["acceleration_cap_deg_s2"][5] == pytest.approx(400.0 * scale, abs=0.01)
+    prior = lognorm(s=0.1, scale=400.0 * scale)  # [calibration_prior] acceleration_cap_log_sigma
+    assert a6["sigma"] is None and prior.sf(a6["value"]) == pytest.approx(0.5 * prior.sf(bound), rel=0.01)
+    assert doc["motion"]["acceleration_cap_deg_s2"][5] == pytest.approx(a6["value"], abs=0.01)
     kept = {v["name"] for v in doc["variants"] if v["verdict"] == "kept"}
     assert {"bound_cap_A6", "open_cap_A6"} <= kept
     variants = {v["name"]: v for v in tomllib.loads(overlay.read_text(encoding="utf-8"))["motion"]["variant"]}
