@@ -255,11 +255,22 @@ class _Problem:
         lo += [max(s - 0.4, 0.0) for s in shifts]
         hi += [s + 0.4 for s in shifts]
         self.bounds = (np.array(lo), np.array(hi))
+        self.x0 = np.array(x0)
         return np.array(x0), self.bounds
 
     def start_bounds(self):
-        """(None, the bounds of the last :meth:`start`)."""
-        return None, self.bounds
+        """(x0, bounds) of the last :meth:`start`."""
+        return self.x0, self.bounds
+
+    def recorded_caps(self) -> np.ndarray:
+        """log of each capped axis' largest recorded |acceleration| over the fitted windows (the
+        zero-phase filtered one): the slowest cap consistent with what the axis did. Over the runs
+        that stop exactly where there are any: a blend's contour is not held to the caps."""
+        peak = np.zeros(6)
+        for c in [c for c in self.cases if not c.run.blended] or self.cases:
+            sl = slice(c.win.first, c.win.last + 1)
+            peak = np.maximum(peak, np.abs(c.rec.qdd_deg[sl]).max(axis=0))
+        return np.log(np.clip(peak[list(CAP_AXES)], 2 * CAP_BOUNDS[0], CAP_BOUNDS[1] / 2))
 
 
 def _uncertainty(res) -> np.ndarray:
@@ -336,13 +347,26 @@ def _other_leaders(prob, res, found, costs):
     (no main axis limits a run) and the wrist caps at theirs (no wrist axis does). A recording can
     let a main axis at some share and a wrist axis at some cap give a run nearly the same path
     acceleration (the synchronous profile scales every axis alike), and the trust region keeps
-    whichever leads at its start; the lower cost is kept. The first entry of ``found`` is replaced."""
+    whichever leads at its start; the lower cost is kept. The first entry of ``found`` is replaced.
+
+    A third start is the fresh one with each wrist cap at the largest acceleration its axis was
+    recorded to use in the runs that stop exactly: a wrist much slower than the description's
+    estimates is otherwise fitted from caps far above it, where a cap that does not lead has no
+    gradient, and the trust region stretched the setpoint filter to its bound instead (a wrist at
+    150/130/220 deg/s^2: 0.73 deg RMS, filter 0.6 s, 0 of 8 unseen programs held; from the
+    recorded caps 0.004 deg, caps 149.8/129.9, 7 of 8)."""
     x0, bounds = prob.start_bounds()
     best = res
     nc = len(CAP_AXES)
+    starts = []
     for top in ([0], list(range(1, 1 + nc))):
         x = res.x.copy()
         x[top] = bounds[1][top]
+        starts.append(x)
+    slow = x0.copy()
+    slow[1:1 + nc] = prob.recorded_caps()
+    starts.append(slow)
+    for x in starts:
         alt = _solve(prob, x, bounds, FULL_NFEV)
         if alt.cost < best.cost * (1 - 1e-6):
             best = alt
