@@ -49,6 +49,7 @@ from .optimize.limits import path_deviation_mm
 from .optimize.move import optimize_move
 from .results import FileResult, MoveResult
 from .robot.dynamics import build_dynamics
+from .robot.overlay import duration_residual_s
 from .robot.payload import DefaultLoadWarning
 from .safety import as_written, check_written, unsafe_result
 from .selection import SKIP_REASON, selected_motions, skipped_by_flag
@@ -231,12 +232,17 @@ def _optimise_resolved(program, motion, settings: Settings, record: MoveResult, 
     slack = float(slack)
     if slack_from:
         record.notes.append(f"slack {slack:g} s ({slack_from})")
+    margin = 0.0 if motion_name == "polynomial" else duration_residual_s(desc)
+    if margin > 0:
+        record.notes.append(f"time budget less {margin:.4f} s, the most the calibration missed a "
+                            f"recorded duration by")
     # a lower VEL/ACC of the via needs a PDAT of its own: only inline forms get one
     slow_via = slack > 0 and motion.inline_form is not None and motion.kind == "PTP" and existing is None
     cases = None if motion_name == "polynomial" else model_cases(desc, dyn, model, settings, ctx_end.load)
     result = optimize_move(dyn, model, start.axes, end.axes, spec, step=settings.step_s,
                            energy_model=settings.energy_model,
-                           time_tolerance=settings.time_tolerance, slack_s=slack, slow_via=slow_via,
+                           time_tolerance=settings.time_tolerance, slack_s=slack, time_margin_s=margin,
+                           slow_via=slow_via,
                            tool=ctx_end.tool, max_deviation_mm=max_dev, adjust=settings.adjust,
                            extra_limits=limits, written=as_written, original=original, cases=cases)
     original = result.original  # the optimiser's evaluation of the original program (executed motions)
@@ -270,9 +276,10 @@ def _optimise_resolved(program, motion, settings: Settings, record: MoveResult, 
         return None
     problem = unsafe_result(desc, result, via, max_dev)
     if not problem:
+        tol = settings.time_tolerance
         budget = None if result.duration_before_s is None or motion_name == "polynomial" else \
-            move_budget(original.motion, settings.time_tolerance, slack) if original is not None else \
-            time_budget(result.duration_before_s, settings.time_tolerance, slack)
+            move_budget(original.motion, tol, slack, margin) if original is not None else \
+            time_budget(result.duration_before_s, tol, slack, margin)
         written = check_written(dyn, model, start.axes, end.axes, result, spec, settings.step_s, ctx_end.tool,
                                 max_dev, budget, extra_limits=limits, energy_model=settings.energy_model,
                                 original=None if original is None else original.motion)

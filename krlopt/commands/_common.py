@@ -156,7 +156,8 @@ def motion_options(func):
                           "--model thesis2023 implies it)."),
         click.option("--time-tolerance", type=click.FloatRange(0, 1), default=0.02, show_default=True,
                      callback=finite,
-                     help="Share of its duration the rewritten move may take longer than the original."),
+                     help="Share of its duration the rewritten move may take longer than the original "
+                          "(a calibrated --robot: less the most its fit missed a recorded duration by)."),
         click.option("--slack", "slack_s", type=click.FloatRange(0, 600), default=0.0, show_default=True,
                      callback=finite, metavar="S",
                      help="Seconds more every selected move may take (;@krlopt slack= overrides); with "

@@ -340,9 +340,12 @@ def command(start_text, end_text, via_text, no_via, motion_name, cdis_mm, end_bl
                 cases = variant_cases(dyn, motion, chosen["variants"], inertia=inertia, payload=load,
                                       compensation=not no_compensation, model=dynamics_model,
                                       friction=not no_friction)
+            from ..robot.overlay import duration_residual_s
+
             res = optimize_move(dyn, model, start, end, spec, step=step,
                                 energy_model=energy_model, time_tolerance=time_tolerance,
                                 slack_s=slack_s, limits=not no_limits,
+                                time_margin_s=0.0 if motion is None else duration_residual_s(dyn.desc),
                                 max_deviation_mm=max_deviation_mm, tool=tool, adjust=adjust, cases=cases)
             written = spec.rewritten(res.via_deg, end, res.via_vel_percent, res.via_acc_percent)
             optimized = simulate_motion(dyn, model, start, written, step, energy_model, tool)

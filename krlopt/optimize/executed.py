@@ -108,6 +108,7 @@ class SearchSettings:
     energy_model: str = "dc-bus"
     time_tolerance: float = DEFAULT_TOLERANCE
     slack_s: float = 0.0
+    time_margin_s: float = 0.0  # taken off the allowance: what the model is known to miss by
     slow_via: bool | None = None
     max_deviation_mm: float | None = None
     tool: object = None
@@ -196,19 +197,22 @@ class _BudgetSpent(Exception):  # noqa: N818 - a control-flow signal, never show
 
 
 def time_budget(duration_before_s: float, time_tolerance: float = DEFAULT_TOLERANCE,
-                slack_s: float = 0.0) -> float:
+                slack_s: float = 0.0, margin_s: float = 0.0) -> float:
     """The longest the rewritten move may take [s]: the original's duration plus its tolerance
-    share, or plus the slack when that is more (cli.md: the tolerance applies without slack)."""
-    return duration_before_s + max(duration_before_s * time_tolerance, slack_s)
+    share, or plus the slack when that is more (cli.md: the tolerance applies without slack),
+    less ``margin_s``, what the model is known to miss a duration by (never below the original's:
+    :func:`krlopt.robot.overlay.duration_residual_s`)."""
+    return duration_before_s + max(0.0, max(duration_before_s * time_tolerance, slack_s) - margin_s)
 
 
-def move_budget(original, time_tolerance: float = DEFAULT_TOLERANCE, slack_s: float = 0.0) -> TimeBudget:
+def move_budget(original, time_tolerance: float = DEFAULT_TOLERANCE, slack_s: float = 0.0,
+                margin_s: float = 0.0) -> TimeBudget:
     """The time budget of a move whose original program ran as ``original`` (a SampledMotion):
     :func:`time_budget` of its :func:`~krlopt.motion.timing.move_duration` (to standstill, or until
     the next motion starts); an end blending into a motion krlopt does not know keeps the same
     allowance timed to the blend's start too (krlopt.motion.timing)."""
     before = move_duration(original)
-    top = time_budget(before, time_tolerance, slack_s)
+    top = time_budget(before, time_tolerance, slack_s, margin_s)
     nxt = next_start_s(original) if blended_unknown(original) else None
     return TimeBudget(top, max_next_start_s=None if nxt is None else nxt + (top - before))
 
@@ -301,7 +305,7 @@ class ViaSearch:
         desc = case.dyn.desc
         robot = standard_limits(desc, s.speed_limits, s.accel_limits, s.torque_limits) + list(s.extra_limits)
         dev = DeviationLimit(desc, fine.motion.q, s.max_deviation_mm, s.tool) if s.max_deviation_mm else None
-        budget = move_budget(fine.motion, s.time_tolerance, s.slack_s)
+        budget = move_budget(fine.motion, s.time_tolerance, s.slack_s, s.time_margin_s)
         return _Case(case, fine, coarse, motion_energy(coarse, s.energy_model),
                      robot, robot + ([dev] if dev else []) + [budget], dev, budget)
 

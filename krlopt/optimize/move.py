@@ -26,6 +26,7 @@ def optimize_move(
     energy_model: str = "dc-bus",
     time_tolerance: float = DEFAULT_TOLERANCE,
     slack_s: float = 0.0,
+    time_margin_s: float = 0.0,
     slow_via: bool | None = None,
     max_deviation_mm: float | None = None,
     tool=None,
@@ -42,6 +43,7 @@ def optimize_move(
 
     ``energy_model`` ``grid`` is minimised as such on executed motions; the polynomial's SLSQP
     (exact gradients) minimises its DC-link part (:func:`~krlopt.motion.energy.objective_model`).
+    ``time_margin_s`` is taken off the time budget's allowance (executed motions).
     ``limits=False`` drops speed, acceleration and torque limits (as the thesis optimised);
     ``extra_limits`` are further :class:`~krlopt.optimize.limits.Limit` objects (clearance,
     software limits) checked at every sample. ``adjust`` (thesis eq. 5.13) is polynomial-only.
@@ -63,7 +65,8 @@ def optimize_move(
     if adjust is not None:
         raise ValueError("--adjust thesis reproduces the thesis polynomial: use it with --motion polynomial")
     return optimize_executed(dyn, motion, start_deg, end_deg, spec, step=step, energy_model=energy_model,
-                             time_tolerance=time_tolerance, slack_s=slack_s, slow_via=slow_via,
+                             time_tolerance=time_tolerance, slack_s=slack_s, time_margin_s=time_margin_s,
+                             slow_via=slow_via,
                              max_deviation_mm=max_deviation_mm, tool=tool, extra_limits=extra_limits,
                              speed_limits=limits, accel_limits=limits, torque_limits=limits,
                              deviation=deviation, seeds=seeds, written=written, original=original,

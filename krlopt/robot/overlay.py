@@ -64,3 +64,17 @@ def resolve_overlay(data: dict, path: Path, seen: tuple = ()) -> dict:
         out["name"] = path.stem
     out["overlay"] = dict(data["overlay"], base_file=str(base))
     return out
+
+
+def duration_residual_s(desc) -> float:
+    """The largest amount [s] by which a calibrated description's model missed the duration of a
+    run it was fitted to (``[[overlay.residual]]``, written by ``krlopt calibrate``); 0 for a
+    description that is not a calibration. The optimiser takes it off a move's time allowance:
+    a forecast is not trusted closer than the model met its own recording."""
+    overlay = desc.raw.get("overlay") if isinstance(getattr(desc, "raw", None), dict) else None
+    runs = overlay.get("residual") if isinstance(overlay, dict) else None
+    misses = [abs(float(r["duration_model_s"]) - float(r["duration_measured_s"]))
+              for r in runs or () if isinstance(r, dict)
+              and isinstance(r.get("duration_model_s"), int | float)
+              and isinstance(r.get("duration_measured_s"), int | float)]
+    return max(misses, default=0.0)
