@@ -25,6 +25,7 @@ turns into energy.
 
 from __future__ import annotations
 
+import heapq
 import time
 from dataclasses import dataclass, field, replace
 
@@ -153,6 +154,9 @@ class _Shared:
     coarse: dict = field(default_factory=dict)
     hints: dict = field(default_factory=dict)
     work: dict = field(default_factory=dict)  # what a candidate's variants share (run_and_evaluate_shared)
+    # the nominal case's (energy, worst margins) per candidate on the search grid, per time budget:
+    # the nominal search for seeds and the robust search run many of the same candidates
+    nominal: dict = field(default_factory=dict)
 
 
 @dataclass
@@ -266,6 +270,10 @@ class ViaSearch:
             self.max_evaluations += ROBUST_SEEDS + 2
         self.count = self.motions = self.seeded = 0  # candidates (the budget), motions run, by the seeding
         self.partial: dict[bytes, tuple] = {}  # screened candidates: (segments, energies, margins)
+        self.bounded: dict[bytes, float] = {}  # ... those ended by an objective bound: the bound
+        self.slopes = None  # the SQP polish's last (x, margins, margins' Jacobian): _case_order
+        self.candidate_x = None  # the candidate being run
+        self.energies: dict[bytes, list] = {}  # per case, of the candidates that ran every case
         self.full = False  # True while the SQP polish runs: every candidate runs every case
         self.memo: dict[bytes, tuple[float, np.ndarray]] = {}
         self.best_x, self.best_e = None, np.inf
@@ -293,6 +301,12 @@ class ViaSearch:
         if k == 0:
             self.count += 1
         return store[k]
+
+    @property
+    def nominal_runs(self) -> dict:
+        """:attr:`_Shared.nominal` of this search's time budget and variables."""
+        b = self.prepared[0].budget
+        return self.shared.nominal.setdefault((b.max_duration_s, b.max_next_start_s, self.slow_via), {})
 
     def _prepare(self, k) -> _Case:
         s, case = self.settings, self.cases[k]
@@ -340,28 +354,38 @@ class ViaSearch:
             return np.inf
         return e0[0] + max(e - o for e, o in pairs)
 
-    def point(self, x):
+    def point(self, x, bound: float | None = None):
         """(objective, worst margins) at x, cached; the best feasible point is kept.
 
         With several cases the derivative-free phases screen: a candidate ends at the first case
-        that breaks a limit (that case runs first from then on). Their decisions only use
-        feasible points, which ran every case, so screening changes no decision; the SQP polish
-        (``self.full``) completes the candidates it sees, reusing the cases already run.
+        that breaks a limit (that case runs first from then on), and, given ``bound``, at the
+        first case whose saving already puts the objective at or above ``bound`` (the smallest
+        saving over the cases only falls as more cases run). Such a candidate reads as
+        infeasible. Their decisions only use feasible points, which ran every case, and those
+        beating ``bound``, so screening changes no decision; the SQP polish (``self.full``), or a
+        caller without a bound or with a higher one, completes the candidates it sees, reusing
+        the cases already run.
         """
         x = np.clip(np.asarray(x, float), 0.0, 1.0)
         key = x.tobytes()
-        if key in self.memo and not (self.full and key in self.partial):
+        screened = self.bounded.get(key)
+        more = screened is not None and (bound is None or bound > screened)
+        if key in self.memo and not ((self.full or more) and key in self.partial):
             return self.memo[key]
+        self.bounded.pop(key, None)
+        self.candidate_x = x
         if key in self.memo:
             segments, energies, margins = self.partial.pop(key)
-            energies, margins = self._run_cases(segments, energies, margins)
+            energies, margins = self._run_cases(segments, energies, margins, bound=bound)
         else:
             via, vel, acc = self.decode(x)
             segments = self.spec.rewritten(via, self.end, vel, acc)
             self.count += 1
-            energies, margins = self._run_cases(segments)
+            energies, margins = self._run_cases(segments, bound=bound)
         if any(mg is None for mg in margins) and any(mg is not None for mg in margins):
             self.partial[key] = (segments, energies, margins)
+            if all(mg.min() >= 0.0 for mg in margins if mg is not None):  # ended by the bound
+                self.bounded[key] = bound
         e = self._objective(energies, partial=True)
         m = np.concatenate([np.full(len(c.limits), -1.0) if mg is None else mg
                             for mg, c in zip(margins, self.prepared, strict=True)])
@@ -370,40 +394,73 @@ class ViaSearch:
         else:
             e, m = _quantised(e, ENERGY_QUANTUM_J), _quantised(m, MARGIN_QUANTUM)
         self.memo[key] = (e, m)
+        if all(en is not None for en in energies):
+            self.energies[key] = energies
         if m.min() >= 0.0 and e < self.prepared[0].e0:
             self.found.append((e, key))
         if m.min() >= 0.0 and e < self.best_e:
             self.best_x, self.best_e = x.copy(), e
         return self.memo[key]
 
-    def _run_cases(self, segments, energies=None, margins=None):
+    def _run_cases(self, segments, energies=None, margins=None, bound=None):
         """Energy and worst margins per case, None where not run (all None when a case cannot
-        plan the motion: no candidate); ``energies``/``margins`` continue a screened candidate."""
+        plan the motion: no candidate); ``energies``/``margins`` continue a screened candidate;
+        ``bound``: :meth:`point`'s."""
         n = len(self.prepared)
         energies = [None] * n if energies is None else list(energies)
         margins = [None] * n if margins is None else list(margins)
-        for k in list(self.order):
+        for k in self._case_order():
             if margins[k] is not None:
                 continue
             c = self.prepared[k]
-            try:
-                ev = self.run(c.case, segments, self.settings.search_step)
-            except PlanningError:  # a motion the model cannot plan is no candidate
+            known = self.nominal_runs.get(self.candidate_x.tobytes()) if k == 0 else None
+            if known is None:
+                try:
+                    ev = self.run(c.case, segments, self.settings.search_step)
+                except PlanningError:  # a motion the model cannot plan is no candidate
+                    known = (None, None)
+                else:
+                    known = (motion_energy(ev, self.settings.energy_model), worst_margins(ev, c.limits))
+                if k == 0:
+                    self.nominal_runs[self.candidate_x.tobytes()] = known
+            if known[0] is None:
                 return [None] * n, [None] * n
-            energies[k] = motion_energy(ev, self.settings.energy_model)
-            margins[k] = worst_margins(ev, c.limits)
+            energies[k], margins[k] = known
             if n > 1 and not self.full and margins[k].min() < 0.0:
                 self.order.remove(k)
                 self.order.insert(0, k)
                 break
+            if (n > 1 and not self.full and bound is not None and any(mg is None for mg in margins)
+                    and _quantised(self._objective(energies, partial=True), ENERGY_QUANTUM_J) >= bound):
+                break
         return energies, margins
+
+    def _case_order(self):
+        """The order a screened candidate runs the cases in. After the SQP polish: the cases its
+        last Jacobian predicts to breach a limit at x (the deepest first), then the one that set
+        the objective at the polish's last iterate (a bound then ends a feasible candidate that
+        cannot win), then the rest as they last broke; before it, as they last broke. The order
+        only decides how soon a screened candidate ends, never a value that decides."""
+        x = self.candidate_x
+        if self.slopes is None or x is None or self.full:
+            return list(self.order)
+        x0, m0, gm, losses = self.slopes
+        predicted = m0 + gm @ (x - x0)
+        lows, at = [], 0
+        for c in self.prepared:
+            lows.append(float(predicted[at:at + len(c.limits)].min()))
+            at += len(c.limits)
+        breach = sorted((k for k in range(len(lows)) if lows[k] < 0.0), key=lambda k: lows[k])
+        setter = int(np.argmax(losses))
+        first = breach + ([] if setter in breach else [setter])
+        return first + [k for k in self.order if k not in first]
 
     def confirmed(self):
         """The best search points re-run on the fine grid: the first that keeps every limit of
         every case there and beats the original in each, as (via, vel, acc, [evaluation per
         case]), or None."""
         spec, failed = self.spec, 0
-        for _, key in sorted(self.found):  # the next feasible candidate when one is rejected
+        for key in self._ranked():  # the next feasible candidate when one is rejected
             if failed >= FINE_TRIES:
                 break
             via, vel, acc = self.decode(np.frombuffer(key))
@@ -417,6 +474,22 @@ class ViaSearch:
                 return self._better((via, vel, acc, evs), self.floor)
             failed += 1
         return self.floor  # what the smaller budget found and confirmed (never less saving), or None
+
+    def _ranked(self):
+        """The keys of the feasible points better than the original, best first (ties by key),
+        as if no candidate had been ended by a bound: one so ended is ranked by its objective
+        over the cases it ran (a lower bound of the whole) and completed when that turn comes,
+        i.e. only when the fine grid rejects every point before it."""
+        heap = [(e, key) for e, key in self.found] + [(self.memo[key][0], key) for key in self.bounded]
+        heapq.heapify(heap)
+        while heap:
+            _, key = heapq.heappop(heap)
+            if key not in self.bounded:
+                yield key
+                continue
+            e, m = self.point(np.frombuffer(key))  # completes it (no bound)
+            if m.min() >= 0.0 and e < self.prepared[0].e0:
+                heapq.heappush(heap, (e, key))
 
     def _better(self, a, b):
         """Of two confirmed (via, vel, acc, evaluations), the one of smaller objective on the fine
@@ -509,7 +582,8 @@ class ViaSearch:
             directions = [eye[j] * sign * 0.5 for j in range(self.n_axes) for sign in (1, -1)][:6]
         for via, vel, acc in seeds:
             if self.slow_via or (abs(vel - spec.vel_percent) < 1e-9 and abs(acc - spec.acc_percent) < 1e-9):
-                self.point(self.encode(via, vel / spec.vel_percent, acc / spec.acc_percent))
+                self.point(self.encode(via, vel / spec.vel_percent, acc / spec.acc_percent),
+                           bound=self.prepared[0].e0)
         starts = 0
         for direction in directions:
             if self.spent():
@@ -623,6 +697,9 @@ class ViaSearch:
                 ej, mj = point(xj)
                 ge[j] = (ej - e) / steps[j] if np.isfinite(ej) and np.isfinite(e) else 0.0
                 gm[:, j] = (mj - m) / steps[j]
+            energies = self.energies.get(x.tobytes())
+            if np.all(np.isfinite(gm)) and energies is not None:
+                self.slopes = (x, m, gm, [en - c.e0 for en, c in zip(energies, self.prepared, strict=True)])
             return e, m, ge, gm
 
         def guard():
@@ -678,13 +755,13 @@ class ViaSearch:
                     trial[j] = np.clip(trial[j] + sign * step, 0.0, 1.0)
                     if trial[j] == x[j]:
                         continue
-                    value = _penalised(self.point(trial))
+                    value = _penalised(self.point(trial, bound=e))
                     if value < e:
                         x, e, improved = trial, value, True
                         far = x.copy()
                         far[j] = np.clip(far[j] + sign * step, 0.0, 1.0)
                         if not self.spent() and far[j] != x[j]:
-                            value = _penalised(self.point(far))
+                            value = _penalised(self.point(far, bound=e))
                             if value < e:
                                 x, e = far, value
                         break
