@@ -480,7 +480,9 @@ class ViaSearch:
         as if no candidate had been ended by a bound: one so ended is ranked by its objective
         over the cases it ran (a lower bound of the whole) and completed when that turn comes,
         i.e. only when the fine grid rejects every point before it."""
-        heap = [(e, key) for e, key in self.found] + [(self.memo[key][0], key) for key in self.bounded]
+        e0 = self.prepared[0].e0
+        heap = [(e, key) for e, key in self.found] + \
+            [(self.memo[key][0], key) for key in self.bounded if self.memo[key][0] < e0]
         heapq.heapify(heap)
         while heap:
             _, key = heapq.heappop(heap)
@@ -488,7 +490,7 @@ class ViaSearch:
                 yield key
                 continue
             e, m = self.point(np.frombuffer(key))  # completes it (no bound)
-            if m.min() >= 0.0 and e < self.prepared[0].e0:
+            if m.min() >= 0.0 and e < e0:
                 heapq.heappush(heap, (e, key))
 
     def _better(self, a, b):
@@ -686,14 +688,21 @@ class ViaSearch:
         n = len(x0)
         scale = 1.0 / max(abs(self.prepared[0].e0), 1.0)
 
-        def fd(x):
-            x = np.clip(np.asarray(x, float), 0.0, 1.0)
-            e, m = point(x)
+        def differenced(x):
             steps = np.where(x + FD_STEP <= 1.0, FD_STEP, -FD_STEP)
-            ge, gm = np.zeros(n), np.zeros((len(m), n))
+            points = []
             for j in range(n):
                 xj = x.copy()
                 xj[j] += steps[j]
+                points.append(xj)
+            return steps, points
+
+        def fd(x):
+            x = np.clip(np.asarray(x, float), 0.0, 1.0)
+            e, m = point(x)
+            steps, points = differenced(x)
+            ge, gm = np.zeros(n), np.zeros((len(m), n))
+            for j, xj in enumerate(points):
                 ej, mj = point(xj)
                 ge[j] = (ej - e) / steps[j] if np.isfinite(ej) and np.isfinite(e) else 0.0
                 gm[:, j] = (mj - m) / steps[j]
@@ -717,6 +726,9 @@ class ViaSearch:
             if stall is not None and stall.stalled(self.best_x is not None, self.best_e):
                 raise _BudgetSpent
             gradients[0] += 1
+            xc = np.clip(np.asarray(x, float), 0.0, 1.0)
+            if self._last_differences(xc, differenced(xc)[1]):
+                raise _BudgetSpent
             return fd(x)[2] * scale
 
         def c(x):
@@ -737,6 +749,23 @@ class ViaSearch:
             return gradients[0]
         finally:
             self.full = False
+
+    def _last_differences(self, x, points) -> bool:
+        """When the polish's differences at iterate x spend the rest of the budget, no step is
+        taken from them (the next call ends the polish): over several cases they are then only
+        candidates, run screened as the derivative-free phases run theirs (the same best point
+        and fallbacks, fewer motions). True when so (the polish ends)."""
+        if len(self.cases) == 1 or self.count + sum(p.tobytes() not in self.memo for p in points) \
+                < self.max_evaluations:
+            return False
+        self.point(x)
+        self.full = False
+        try:
+            for xj in points:
+                self.point(xj, bound=self.prepared[0].e0)
+        finally:
+            self.full = True
+        return True
 
     def _pattern_search(self, x_mid, step: float = PATTERN_STEP) -> int:
         """Compass search from the best feasible point: each variable +- step, a success is kept

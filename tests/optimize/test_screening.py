@@ -119,3 +119,28 @@ def test_the_cases_predicted_to_break_run_first_then_the_one_that_sets_the_objec
     assert executed.ViaSearch._case_order(stub) == [1, 2, 0]
     stub.slopes = None
     assert executed.ViaSearch._case_order(stub) == [2, 0, 1]  # before the polish: as last broke
+
+
+@pytest.mark.parametrize("budget", [75, 80])
+def test_the_polish_differences_that_end_the_budget_run_screened_with_the_same_result(cases, monkeypatch,
+                                                                                     budget):
+    """With these evaluation budgets the thesis move's polish ends on its differences at an
+    iterate (no step is taken from them): run screened, they give the same via and variants."""
+    calls = []
+    last = ViaSearch._last_differences
+
+    def counted(self, x, points):
+        calls.append(last(self, x, points))
+        return calls[-1]
+
+    monkeypatch.setattr(ViaSearch, "_last_differences", counted)
+    screened = optimize_executed(cases[0].dyn, cases[0].motion, START, END, MoveSpec(), cases=cases,
+                                 max_evaluations=budget)
+    assert any(calls)
+    monkeypatch.setattr(ViaSearch, "_last_differences", lambda self, x, points: False)
+    plain = optimize_executed(cases[0].dyn, cases[0].motion, START, END, MoveSpec(), cases=cases,
+                              max_evaluations=budget)
+    assert screened.status == plain.status == "optimized"
+    assert list(screened.via_deg) == list(plain.via_deg)
+    assert screened.variants == plain.variants
+    assert screened.evaluations < plain.evaluations
