@@ -78,9 +78,21 @@ from scipy.signal import lfilter
 
 from ..errors import RobotError
 from .base import PlanningError, PtpSegment, SampledMotion
+from .setpoint_kernels import (
+    CDIS,
+    CPTP,
+    CVEL,
+    _dh_positions_kernel,
+    _filtered_kernel,
+    _integrals_kernel,
+    _raw_kernel,
+    superposed_samples,
+    superposed_sources,
+)
+from .setpoint_kernels import PIECES as _PIECES
+from .setpoint_kernels import SWITCH_POINTS as _SWITCH_POINTS
 
-_PIECES = 9  # per ruckig plan and axis: 2 brake pieces + 7 constant-jerk phases
-_SWITCH_POINTS = 24  # samples of the second half of a motion searched for the blend start
+_MODES = {"cdis": CDIS, "cptp": CPTP, "cvel": CVEL}
 _FLOOR = 0.02  # least share of an axis' own limits in a replan (a short axis must still stop)
 
 
@@ -325,76 +337,6 @@ def _with_rest(pieces, t_end: float, q_end):
         o[:, :-1] = x
         o[:, -1] = last
     return out
-
-
-@njit(cache=True)
-def _piece(s, n, i, k, x):
-    """The index of the piece of axis i that holds time x, searched on from piece k (x sorted)."""
-    while k + 1 < n and s[i, k + 1] <= x:
-        k += 1
-    return k
-
-
-@njit(cache=True)
-def _at(s, j, p, v, a, cum, i, k, x):
-    """Integral, position, speed and acceleration of axis i at time x in its piece k."""
-    d = x - s[i, k]
-    jj, p0, v0, a0 = j[i, k], p[i, k], v[i, k], a[i, k]
-    return (cum[i, k] + d * (p0 + d * (v0 / 2 + d * (a0 / 6 + d * jj / 24))),
-            p0 + d * (v0 + d * (a0 / 2 + d * jj / 6)),
-            v0 + d * (a0 + d * jj / 2),
-            a0 + d * jj)
-
-
-@njit(cache=True)
-def _raw_kernel(s, j, p, v, a, cum, t, out):
-    """Setpoints at sorted times t (M,): out (4, M, 6) = position, speed, acceleration, integral."""
-    n = s.shape[1]
-    for i in range(6):
-        k = 0
-        for r in range(t.shape[0]):
-            k = _piece(s, n, i, k, t[r])
-            out[3, r, i], out[0, r, i], out[1, r, i], out[2, r, i] = _at(s, j, p, v, a, cum, i, k, t[r])
-
-
-@njit(cache=True)
-def _filtered_kernel(s, j, p, v, a, cum, t, filt, start, out):
-    """The moving average over ``filt`` [s] of the setpoints at sorted times t (M,).
-
-    q_f = (P(t) - P(t - T)) / T, q_f' = (q(t) - q(t - T)) / T, q_f'' = (q'(t) - q'(t - T)) / T
-    with P the integral of q from 0; before 0 the axes rest at ``start``. out (3, M, 6).
-    """
-    n = s.shape[1]
-    for i in range(6):
-        k1 = 0
-        k0 = 0
-        for r in range(t.shape[0]):
-            x = t[r]
-            k1 = _piece(s, n, i, k1, x)
-            big1, q1, w1, _ = _at(s, j, p, v, a, cum, i, k1, x)
-            y = x - filt
-            if y < 0.0:
-                big0, q0, w0 = start[i] * y, start[i], 0.0
-            else:
-                k0 = _piece(s, n, i, k0, y)
-                big0, q0, w0, _ = _at(s, j, p, v, a, cum, i, k0, y)
-            out[0, r, i] = (big1 - big0) / filt
-            out[1, r, i] = (q1 - q0) / filt
-            out[2, r, i] = (w1 - w0) / filt
-
-
-@njit(cache=True)
-def _integrals_kernel(s, j, p, v, a, cum):
-    """cum[i, k]: the integral of axis i's position from 0 to the start of its piece k (the
-    pieces' exact integrals summed in order; pow as numpy's power computes it)."""
-    for i in range(s.shape[0]):
-        total = 0.0
-        cum[i, 0] = 0.0
-        for k in range(s.shape[1] - 1):
-            d = s[i, k + 1] - s[i, k]
-            total += (p[i, k] * d + v[i, k] * (d * d) / 2 + a[i, k] * d ** 3.0 / 6
-                      + j[i, k] * d ** 4.0 / 24)
-            cum[i, k + 1] = total
 
 
 class _Setpoint:
@@ -650,22 +592,14 @@ class _Planner:
         """
         q0, v0, a0 = state
         if not (np.any(v0) or np.any(a0)):
-            dist = np.abs(target - q0)
-            moving = dist > 1e-12
-            if not moving.any():
+            path, dur = self.path(q0, target, vmax, amax, n)
+            if path is None:
                 z = np.zeros((6, _PIECES))
                 return (z, z.copy(), np.repeat(q0[:, None], _PIECES, 1), z.copy(), z.copy()), 0.0
-            speed_up, brake, speed, jerk = _path_limits(dist, moving, amax, vmax, self.jerk)
-            inp = self.inp1
-            inp.max_velocity = [speed]
-            inp.max_jerk = [jerk]
-            inp.max_acceleration, inp.min_acceleration = [speed_up], [-brake]  # s runs 0 -> 1
-            self._check(self.gen1, self.inp1, self.traj1, n)
-            path = _path_pieces(self.traj1.profiles[0][0])
             d = (target - q0)[:, None]
             pieces = (np.repeat(path[:1], 6, 0), d * path[1:2], q0[:, None] + d * path[2:3],
                       d * path[3:4], d * path[4:5])
-            return pieces, float(self.traj1.duration)
+            return pieces, dur
         inp = self.inp6
         inp.current_position, inp.current_velocity, inp.current_acceleration = q0, v0, a0
         inp.target_position = target
@@ -673,6 +607,21 @@ class _Planner:
             else (vmax, amax.min(axis=-1), self.jerk)
         self._check(self.gen6, inp, self.traj6, n)
         return _plan_arrays(self.traj6), float(self.traj6.duration)
+
+    def path(self, q0, target, vmax, amax, n: int):
+        """The synchronous PTP from rest at ``q0`` to ``target``: its path parameter's pieces
+        (5, 9) (:func:`_path_pieces`) and duration [s]; (None, 0.0) when no axis moves."""
+        dist = np.abs(target - q0)
+        moving = dist > 1e-12
+        if not moving.any():
+            return None, 0.0
+        speed_up, brake, speed, jerk = _path_limits(dist, moving, amax, vmax, self.jerk)
+        inp = self.inp1
+        inp.max_velocity = [speed]
+        inp.max_jerk = [jerk]
+        inp.max_acceleration, inp.min_acceleration = [speed_up], [-brake]  # s runs 0 -> 1
+        self._check(self.gen1, self.inp1, self.traj1, n)
+        return _path_pieces(self.traj1.profiles[0][0]), float(self.traj1.duration)
 
     def synchronous_limits(self, q0, target, vmax, amax):
         """Per-axis limits of the synchronous PTP q0 -> target: the path limits x distance.
@@ -789,28 +738,16 @@ class ControllerMotion:
         return desc, par, start, targets, points, acc
 
     def _sampled(self, dyn, desc, par, start, targets, points, acc, segments, tool, step) -> SampledMotion:
-        from .trajectory import sample_times
-
-        join = {"superpose": self._superposed, "replan": self._replanned, "quintic": self._quintic}[par.blend]
-        sources, t0, switches, plan_s, begins, end_switch = join(desc, points, segments, acc, par, tool, step)
-        next_start = None if end_switch is None else \
-            self._next_start(dyn, sources, begins[-1], begins[-1] + end_switch, plan_s[-1], targets[-1],
-                             segments[-1], par)
         kind, filt = par.setpoint_filter, par.setpoint_filter_s
         if kind == "moving_average_lag" and par.setpoint_filter_lag_s == 0.0:
             kind = "moving_average"  # no lag: the pure average
-        if kind == "none" or (filt == 0.0 and kind != "moving_average_lag"):
-            duration = t0
-            t = sample_times(duration, step)
-            q, qd, qdd = _sum(sources, start, lambda sp, q0: sp.at(t))
-        elif kind == "moving_average":
-            duration = t0 + filt
-            t = sample_times(duration, step)
-            q, qd, qdd = _sum(sources, start, lambda sp, q0: sp.filtered(t, filt, q0))
+        raw = kind == "none" or (filt == 0.0 and kind != "moving_average_lag")
+        if _compiled_run(desc, par, segments, raw or kind == "moving_average"):
+            t0, duration, t, q, qd, qdd, switches, plan_s, begins, next_start = self._superposed_compiled(
+                desc, par, points, segments, acc, tool, step, 0.0 if raw else filt)
         else:
-            t, q, qd, qdd = _iir(sources, start, targets[-1], t0, kind, filt,
-                                 par.standstill_tolerance_deg, step, par.setpoint_filter_lag_s)
-            duration = float(t[-1])
+            t0, duration, t, q, qd, qdd, switches, plan_s, begins, next_start = self._sampled_numpy(
+                dyn, desc, par, start, targets, points, acc, segments, tool, step, kind, raw)
         # a segment commands from its start on: the switch time of a blend, the end of the
         # previous plan after an exact stop
         bounds = np.array(begins[1:] + [np.inf])
@@ -826,6 +763,69 @@ class ControllerMotion:
                   # a blended last segment: when the next motion starts (krlopt.motion.timing)
                   "next_start_s": next_start, "next_known": segments[-1].blend_into is not None},
         )
+
+    def _sampled_numpy(self, dyn, desc, par, start, targets, points, acc, segments, tool, step, kind, raw):
+        """The blend model's sources (numpy and ruckig) sampled through the setpoint filter:
+        the planned end, duration, t, q, qd, qdd, switch times, plans, begins, next motion's start."""
+        from .trajectory import sample_times
+
+        join = {"superpose": self._superposed, "replan": self._replanned, "quintic": self._quintic}[par.blend]
+        sources, t0, switches, plan_s, begins, end_switch = join(desc, points, segments, acc, par, tool, step)
+        next_start = None if end_switch is None else \
+            self._next_start(dyn, sources, begins[-1], begins[-1] + end_switch, plan_s[-1], targets[-1],
+                             segments[-1], par)
+        filt = par.setpoint_filter_s
+        if raw:
+            duration = t0
+            t = sample_times(duration, step)
+            q, qd, qdd = _sum(sources, start, lambda sp, q0: sp.at(t))
+        elif kind == "moving_average":
+            duration = t0 + filt
+            t = sample_times(duration, step)
+            q, qd, qdd = _sum(sources, start, lambda sp, q0: sp.filtered(t, filt, q0))
+        else:
+            t, q, qd, qdd = _iir(sources, start, targets[-1], t0, kind, filt,
+                                 par.standstill_tolerance_deg, step, par.setpoint_filter_lag_s)
+            duration = float(t[-1])
+        return t0, duration, t, q, qd, qdd, switches, plan_s, begins, next_start
+
+    def _superposed_compiled(self, desc, par, points, segments, acc, tool, step, filt):
+        """:meth:`_superposed` (no speed-limited delay) and its sampling (moving average over
+        ``filt`` [s], 0: the raw setpoints) in two compiled passes: the same figures, bit for
+        bit. Returns what :meth:`_sampled_numpy` returns."""
+        from .trajectory import sample_times
+
+        n_seg = len(segments)
+        planner = _planner_of(par.jerk_deg_s3)
+        paths = np.zeros((n_seg, 5, _PIECES))
+        durs = np.zeros(n_seg)
+        moving = np.zeros(n_seg, dtype=np.bool_)
+        for n, seg in enumerate(segments):
+            vmax = par.speed_deg_s * (seg.vel_percent / 100.0)
+            path, durs[n] = planner.path(points[n], points[n + 1], vmax, acc[n], n)
+            if path is not None:
+                paths[n], moving[n] = path, True
+        modes = np.array([_MODES.get(s.approx.mode, -1) for s in segments], dtype=np.int64)
+        values = np.array([float(s.approx.value) for s in segments])
+        blends = np.array([bool(s.approx.blends) for s in segments], dtype=np.bool_)
+        vel = np.array([float(s.vel_percent) for s in segments])
+        chain = _chain_of(desc, tool) if np.any(modes[blends] == CDIS) else _NO_CHAIN
+        src = np.empty((6, n_seg, 6, _PIECES + 2))
+        meta = np.empty(2 * n_seg + 2)
+        superposed_sources(paths, durs, moving, points, blends, modes, values, vel,
+                           float(par.blend_not_before), float(step), par.speed_deg_s, par.apo_dis_ptp_deg,
+                           *chain, src, meta)
+        t_end = float(meta[2 * n_seg])
+        duration = t_end + filt if filt > 0.0 else t_end
+        t = sample_times(duration, step)
+        out = np.empty((3, len(t), 6))
+        superposed_samples(src, points, t, float(filt), out)
+        switches = [None if np.isnan(x) else float(x) for x in meta[:n_seg]]
+        begins = [float(x) for x in meta[n_seg:2 * n_seg]]
+        end_switch = float(meta[2 * n_seg + 1])
+        next_start = None if np.isnan(end_switch) else begins[-1] + end_switch
+        plan_s = [float(x) for x in durs]
+        return t_end, duration, t, out[0], out[1], out[2], switches, plan_s, begins, next_start
 
     def _next_key(self, dyn, par, segments) -> tuple | None:
         """What :meth:`_next_start` reads besides the run itself: the motion a blended end runs
@@ -1009,33 +1009,44 @@ def _tcp_positions(desc, axes_deg, tool) -> np.ndarray:
     return out
 
 
-@njit(cache=True)
-def _dh_positions_kernel(theta, d_mm, a_mm, ca, sa, end, out):
-    """out[k] = (A_1(theta_k1) ... A_6(theta_k6) end)[:3, 3], A_i the DH link transforms."""
-    m = np.empty((3, 4))
-    nxt = np.empty((3, 4))
-    link = np.zeros((4, 4))
-    link[3, 3] = 1.0
-    for k in range(theta.shape[0]):
-        m[:, :] = 0.0
-        m[0, 0] = m[1, 1] = m[2, 2] = 1.0
-        for i in range(6):
-            ct, st = np.cos(theta[k, i]), np.sin(theta[k, i])
-            link[0, 0], link[0, 1], link[0, 2], link[0, 3] = ct, -st * ca[i], st * sa[i], a_mm[i] * ct
-            link[1, 0], link[1, 1], link[1, 2], link[1, 3] = st, ct * ca[i], -ct * sa[i], a_mm[i] * st
-            link[2, 1], link[2, 2], link[2, 3] = sa[i], ca[i], d_mm[i]
-            for r in range(3):
-                for c in range(4):
-                    acc = 0.0
-                    for j in range(4):
-                        acc += m[r, j] * link[j, c]
-                    nxt[r, c] = acc
-            m[:, :] = nxt
-        for r in range(3):
-            acc = 0.0
-            for j in range(4):
-                acc += m[r, j] * end[j, 3]
-            out[k, r] = acc
+_COMPILED = True  # False: every run through the numpy path (the tests compare the two)
+_PLANNERS: dict[bytes, _Planner] = {}  # $AXIS_JERK -> its planner (ruckig's calculate keeps no state)
+_NO_CHAIN = (np.zeros((3, 6)), np.zeros(6), np.zeros(6), np.zeros(6), np.zeros(6), np.eye(4))
+
+
+def _compiled_run(desc, par, segments, filter_compiled: bool) -> bool:
+    """Whether a run goes through :meth:`ControllerMotion._superposed_compiled`: a superposed
+    blend without speed-limited delay, a moving average (or no filter), known approximation modes
+    and, for a C_DIS blend, a DH table (the compiled TCP distance)."""
+    if not (_COMPILED and filter_compiled and par.blend == "superpose" and not par.blend_within_speed_limits):
+        return False
+    modes = [s.approx.mode for s in segments if s.approx.blends]
+    return all(m in _MODES for m in modes) and (desc.has_dh or "cdis" not in modes)
+
+
+def _planner_of(jerk) -> _Planner:
+    jerk = np.asarray(jerk, dtype=float)
+    key = jerk.tobytes()
+    planner = _PLANNERS.get(key)
+    if planner is None:
+        if len(_PLANNERS) >= _PARAMS_KEPT:
+            _PLANNERS.pop(next(iter(_PLANNERS)))
+        planner = _PLANNERS[key] = _Planner(jerk)
+    return planner
+
+
+def _chain_of(desc, tool):
+    """The compiled C_DIS distance's constants: the DH angles' sign, offset and theta offset
+    (3, 6), the chain's d, a [mm], cos and sin alpha, and the flange (with ``tool``) in DH frame 6."""
+    from ..robot.frames import as_matrix
+
+    d_mm, a_mm, ca, sa, flange = _remembered(_CHAINS, desc, _dh_constants)
+    end = flange if tool is None else np.ascontiguousarray(flange @ as_matrix(tool), dtype=float)
+    sign = desc.sign if desc.dh_sign is None else desc.dh_sign
+    offset = desc.offset_deg if desc.dh_offset_deg is None else desc.dh_offset_deg
+    dh = np.ascontiguousarray(np.broadcast_to(np.array([sign, offset, desc.theta_offset_deg], dtype=float),
+                                              (3, 6)))
+    return dh, d_mm, a_mm, ca, sa, end
 
 
 _DELAY_STEP_S = 0.001  # the grid on which a speed-limited blend's delay is searched

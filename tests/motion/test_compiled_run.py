@@ -1,0 +1,111 @@
+"""The compiled superposed run (krlopt/motion/setpoint_kernels.py) against the numpy path it
+replaces: the same sampled motion, bit for bit, on several moves, every stored variant, every
+approximation mode, slowed PDATs, a tool, a segment that does not move and a blended end."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+import krlopt.motion.controller as controller
+from krlopt.motion.base import Approximation, NextMotion, PtpSegment
+from krlopt.motion.controller import ControllerMotion
+from krlopt.motion.variants import stored_variants
+from krlopt.robot.description import load_robot
+from krlopt.robot.dynamics import build_dynamics
+from tests.thesis import ADJUSTED, END, START
+
+FIELDS = ("t", "q", "qd", "qdd", "segment", "speed_limit_deg_s")
+
+
+def _both(dyn, start, segments, tool=None, step=0.004, model=None, monkeypatch=None):
+    model = model or ControllerMotion()
+    monkeypatch.setattr(controller, "_COMPILED", True)
+    fast = model.run(dyn, start, segments, tool=tool, step=step)
+    monkeypatch.setattr(controller, "_COMPILED", False)
+    slow = model.run(dyn, start, segments, tool=tool, step=step)
+    monkeypatch.setattr(controller, "_COMPILED", True)
+    return fast, slow
+
+
+def _assert_same(fast, slow):
+    for name in FIELDS:
+        a, b = getattr(fast, name), getattr(slow, name)
+        assert a.shape == b.shape and np.array_equal(a, b), name
+    assert fast.duration_s == slow.duration_s
+    assert fast.info.keys() == slow.info.keys()
+    for key, value in slow.info.items():
+        if isinstance(value, np.ndarray):
+            assert np.array_equal(fast.info[key], value), key
+        else:
+            assert fast.info[key] == value, key
+
+
+def _moves():
+    rng = np.random.default_rng(7)
+    lo, hi = np.minimum(START, END) - 20.0, np.maximum(START, END) + 20.0
+    vias = [ADJUSTED] + [lo + rng.random(6) * (hi - lo) for _ in range(4)]
+    nxt = NextMotion("line 9: PTP P9", PtpSegment(np.array([0.0, -100.0, 100.0, 0.0, 30.0, 0.0])))
+    out = [[PtpSegment(END)]]
+    for k, via in enumerate(vias):
+        approx = (Approximation("cdis", 500.0), Approximation("cptp", 50.0),
+                  Approximation("cvel", 80.0))[k % 3]
+        vel, acc = (100.0, 100.0) if k % 2 == 0 else (55.0, 40.0)
+        out.append([PtpSegment(via, vel, acc, approx), PtpSegment(END)])
+    out.append([PtpSegment(ADJUSTED, approx=Approximation("cdis", 100.0)),
+                PtpSegment(START, 70.0, 60.0, Approximation("cptp", 30.0)), PtpSegment(END)])
+    out.append([PtpSegment(START.copy(), approx=Approximation("cdis", 500.0)), PtpSegment(END)])  # no motion
+    out.append([PtpSegment(ADJUSTED, approx=Approximation("cdis", 500.0)),
+                PtpSegment(END, approx=Approximation("cdis", 200.0), blend_into=nxt)])
+    return out
+
+
+@pytest.fixture(scope="module")
+def variants():
+    return [(v.name, build_dynamics(v.desc)) for v in stored_variants(load_robot())]
+
+
+@pytest.mark.parametrize("step", [0.004, 0.008])
+def test_every_variant_and_move_bit_for_bit(variants, step, monkeypatch):
+    compiled = 0
+    real = ControllerMotion._superposed_compiled
+
+    def counted(self, *args):
+        nonlocal compiled
+        compiled += 1
+        return real(self, *args)
+
+    monkeypatch.setattr(ControllerMotion, "_superposed_compiled", counted)
+    for _, dyn in variants:
+        for segments in _moves():
+            _assert_same(*_both(dyn, START, segments, step=step, monkeypatch=monkeypatch))
+    assert compiled > 0.6 * len(variants) * len(_moves())  # most variants take the compiled path
+
+
+def test_with_a_tool(variants, monkeypatch):
+    tool = np.array([100.0, -50.0, 300.0, 10.0, 20.0, 30.0])
+    dyn = variants[0][1]
+    for segments in _moves()[1:]:
+        _assert_same(*_both(dyn, START, segments, tool=tool, monkeypatch=monkeypatch))
+
+
+@pytest.mark.parametrize("changes", [{"setpoint_filter": "none"}, {"setpoint_filter_s": 0.0},
+                                     {"setpoint_filter": "moving_average_lag", "setpoint_filter_lag_s": 0.0},
+                                     {"blend_not_before": 0.2}])
+def test_other_filters_and_blend_starts(variants, changes, monkeypatch):
+    desc = load_robot()
+    desc = dataclasses.replace(desc, raw={**desc.raw, "motion": {**desc.raw["motion"], **changes}})
+    dyn = build_dynamics(desc)
+    for segments in _moves():
+        _assert_same(*_both(dyn, START, segments, monkeypatch=monkeypatch))
+
+
+def test_speed_limited_blend_keeps_the_numpy_path(monkeypatch):
+    desc = load_robot()
+    desc = dataclasses.replace(desc, raw={**desc.raw, "motion": {**desc.raw["motion"],
+                                                                 "blend_within_speed_limits": True}})
+    dyn = build_dynamics(desc)
+    called = []
+    monkeypatch.setattr(ControllerMotion, "_superposed_compiled", lambda *a: called.append(a))
+    ControllerMotion().run(dyn, START, _moves()[1])
+    assert not called
