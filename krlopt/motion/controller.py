@@ -391,7 +391,7 @@ def _sum(sources, start, evaluate):
     return q, qd, qdd
 
 
-def _iir(sources, start, target, t_end: float, kind: str, length: float, tol: float, step: float,
+def _iir(setpoints, start, target, t_end: float, kind: str, length: float, tol: float, step: float,
          lag_s: float = 0.0):
     """A first- or second-order (two equal first-order stages) low-pass of the setpoints.
 
@@ -400,6 +400,7 @@ def _iir(sources, start, target, t_end: float, kind: str, length: float, tol: fl
     (first-order hold of the input); standstill is where every axis stays within ``tol`` deg of
     the last target (the crossing interpolated), the duration's end. ``"moving_average_lag"``: the
     exact moving average over ``length``, then one first-order stage of time constant ``lag_s``.
+    ``setpoints(t, T)``: the summed setpoints at times t, moving-averaged over T > 0 (0: raw).
     """
     stages = 2 if kind == "second_order" else 1
     ma = length if kind == "moving_average_lag" else 0.0
@@ -407,8 +408,7 @@ def _iir(sources, start, target, t_end: float, kind: str, length: float, tol: fl
     tail = ma + tau * (np.log(max(float(np.abs(target - start).max()), tol) / tol) + 4.0 * stages)
     n = int(np.ceil((t_end + tail) / step)) + 1
     tf = step * np.arange(n)
-    q, qd, qdd = _sum(sources, start, (lambda sp, q0: sp.filtered(tf, ma, q0)) if ma > 0.0
-                      else (lambda sp, q0: sp.at(tf)))
+    q, qd, qdd = setpoints(tf, ma)
     alpha = np.exp(-step / tau)
     b, a = np.array([(1 - alpha) / 2, (1 - alpha) / 2]), np.array([1.0, -alpha])
     x = np.stack((q - start, qd, qdd))  # (3, n, 6), rest (0) before the start
@@ -742,9 +742,9 @@ class ControllerMotion:
         if kind == "moving_average_lag" and par.setpoint_filter_lag_s == 0.0:
             kind = "moving_average"  # no lag: the pure average
         raw = kind == "none" or (filt == 0.0 and kind != "moving_average_lag")
-        if _compiled_run(desc, par, segments, raw or kind == "moving_average"):
+        if _compiled_run(desc, par, segments):
             t0, duration, t, q, qd, qdd, switches, plan_s, begins, next_start = self._superposed_compiled(
-                desc, par, points, segments, acc, tool, step, 0.0 if raw else filt)
+                desc, par, points, segments, acc, tool, step, kind, raw)
         else:
             t0, duration, t, q, qd, qdd, switches, plan_s, begins, next_start = self._sampled_numpy(
                 dyn, desc, par, start, targets, points, acc, segments, tool, step, kind, raw)
@@ -784,15 +784,17 @@ class ControllerMotion:
             t = sample_times(duration, step)
             q, qd, qdd = _sum(sources, start, lambda sp, q0: sp.filtered(t, filt, q0))
         else:
-            t, q, qd, qdd = _iir(sources, start, targets[-1], t0, kind, filt,
+            t, q, qd, qdd = _iir(lambda tf, ma: _sum(sources, start, (lambda sp, q0: sp.filtered(tf, ma, q0))
+                                                      if ma > 0.0 else (lambda sp, q0: sp.at(tf))),
+                                 start, targets[-1], t0, kind, filt,
                                  par.standstill_tolerance_deg, step, par.setpoint_filter_lag_s)
             duration = float(t[-1])
         return t0, duration, t, q, qd, qdd, switches, plan_s, begins, next_start
 
-    def _superposed_compiled(self, desc, par, points, segments, acc, tool, step, filt):
-        """:meth:`_superposed` (no speed-limited delay) and its sampling (moving average over
-        ``filt`` [s], 0: the raw setpoints) in two compiled passes: the same figures, bit for
-        bit. Returns what :meth:`_sampled_numpy` returns."""
+    def _superposed_compiled(self, desc, par, points, segments, acc, tool, step, kind, raw):
+        """:meth:`_superposed` (no speed-limited delay) and its sampling through the setpoint
+        filter (``kind``; ``raw``: none) in two compiled passes, the IIR filters' recursion apart:
+        the same figures, bit for bit. Returns what :meth:`_sampled_numpy` returns."""
         from .trajectory import sample_times
 
         n_seg = len(segments)
@@ -816,16 +818,27 @@ class ControllerMotion:
                            float(par.blend_not_before), float(step), par.speed_deg_s, par.apo_dis_ptp_deg,
                            *chain, src, meta)
         t_end = float(meta[2 * n_seg])
-        duration = t_end + filt if filt > 0.0 else t_end
-        t = sample_times(duration, step)
-        out = np.empty((3, len(t), 6))
-        superposed_samples(src, points, t, float(filt), out)
+
+        def setpoints(times, filt):
+            out = np.empty((3, len(times), 6))
+            superposed_samples(src, points, np.ascontiguousarray(times, dtype=float), float(filt), out)
+            return out[0], out[1], out[2]
+
+        filt = par.setpoint_filter_s
+        if raw or kind == "moving_average":
+            duration = t_end if raw else t_end + filt
+            t = sample_times(duration, step)
+            q, qd, qdd = setpoints(t, 0.0 if raw else filt)
+        else:
+            t, q, qd, qdd = _iir(setpoints, points[0], points[-1], t_end, kind, filt,
+                                 par.standstill_tolerance_deg, step, par.setpoint_filter_lag_s)
+            duration = float(t[-1])
         switches = [None if np.isnan(x) else float(x) for x in meta[:n_seg]]
         begins = [float(x) for x in meta[n_seg:2 * n_seg]]
         end_switch = float(meta[2 * n_seg + 1])
         next_start = None if np.isnan(end_switch) else begins[-1] + end_switch
         plan_s = [float(x) for x in durs]
-        return t_end, duration, t, out[0], out[1], out[2], switches, plan_s, begins, next_start
+        return t_end, duration, t, q, qd, qdd, switches, plan_s, begins, next_start
 
     def _next_key(self, dyn, par, segments) -> tuple | None:
         """What :meth:`_next_start` reads besides the run itself: the motion a blended end runs
@@ -1014,11 +1027,11 @@ _PLANNERS: dict[bytes, _Planner] = {}  # $AXIS_JERK -> its planner (ruckig's cal
 _NO_CHAIN = (np.zeros((3, 6)), np.zeros(6), np.zeros(6), np.zeros(6), np.zeros(6), np.eye(4))
 
 
-def _compiled_run(desc, par, segments, filter_compiled: bool) -> bool:
+def _compiled_run(desc, par, segments) -> bool:
     """Whether a run goes through :meth:`ControllerMotion._superposed_compiled`: a superposed
-    blend without speed-limited delay, a moving average (or no filter), known approximation modes
-    and, for a C_DIS blend, a DH table (the compiled TCP distance)."""
-    if not (_COMPILED and filter_compiled and par.blend == "superpose" and not par.blend_within_speed_limits):
+    blend without speed-limited delay, known approximation modes and, for a C_DIS blend, a DH
+    table (the compiled TCP distance)."""
+    if not (_COMPILED and par.blend == "superpose" and not par.blend_within_speed_limits):
         return False
     modes = [s.approx.mode for s in segments if s.approx.blends]
     return all(m in _MODES for m in modes) and (desc.has_dh or "cdis" not in modes)

@@ -39,6 +39,8 @@ class Friction:
         """Friction torques (N, 6) [Nm] at axis speeds qd (N, 6) [rad/s] (real or complex)."""
         qd = np.asarray(qd)
         s = np.tanh(qd / self.sign_speed_rad_s)
+        if qd.dtype == np.float64 and not self.static_nm.any():  # F_s exp(..) = 0 exactly: not computed
+            return self.coulomb_nm * s + self.viscous_nms * qd
         return (self.coulomb_nm + self.static_nm * np.exp(-(qd / self.stribeck_rad_s) ** 2)) * s \
             + self.viscous_nms * qd
 

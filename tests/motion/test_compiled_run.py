@@ -1,6 +1,7 @@
 """The compiled superposed run (krlopt/motion/setpoint_kernels.py) against the numpy path it
 replaces: the same sampled motion, bit for bit, on several moves, every stored variant, every
-approximation mode, slowed PDATs, a tool, a segment that does not move and a blended end."""
+setpoint filter and approximation mode, slowed PDATs, a tool, a segment that does not move and a
+blended end."""
 
 import dataclasses
 
@@ -91,6 +92,8 @@ def test_with_a_tool(variants, monkeypatch):
 
 @pytest.mark.parametrize("changes", [{"setpoint_filter": "none"}, {"setpoint_filter_s": 0.0},
                                      {"setpoint_filter": "moving_average_lag", "setpoint_filter_lag_s": 0.0},
+                                     {"setpoint_filter": "second_order"},
+                                     {"setpoint_filter": "moving_average_lag", "setpoint_filter_lag_s": 0.05},
                                      {"blend_not_before": 0.2}])
 def test_other_filters_and_blend_starts(variants, changes, monkeypatch):
     desc = load_robot()

@@ -142,3 +142,14 @@ def test_with_friction_is_the_rigid_torque_plus_the_friction_and_builds_no_model
     a, b = build_dynamics(other, friction=False), build_dynamics(other)
     assert b.model is a.model and b.friction is not None
     assert np.allclose(b.friction.coulomb_nm, 2 * build_dynamics(desc).friction.coulomb_nm)
+
+
+def test_without_stribeck_term_the_torque_is_the_full_law_bit_for_bit():
+    """No static excess (the description's default): the shortcut that skips F_s exp(..) gives
+    the full law's torques exactly, at rest, slow (the tanh ramp) and fast, both signs."""
+    rng = np.random.default_rng(3)
+    f = Friction(rng.random(6) * 50, rng.random(6) * 20, np.zeros(6), np.full(6, 0.05))
+    qd = np.concatenate([np.zeros((1, 6)), rng.normal(size=(200, 6)) * 0.02, rng.normal(size=(200, 6)) * 3])
+    stribeck = f.static_nm * np.exp(-(qd / f.stribeck_rad_s) ** 2)
+    full = (f.coulomb_nm + stribeck) * np.tanh(qd / f.sign_speed_rad_s) + f.viscous_nms * qd
+    assert np.array_equal(f.torque(qd), full)
