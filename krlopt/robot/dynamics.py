@@ -246,7 +246,7 @@ class Dynamics:
         if not plain:  # a sampled motion's arrays need no broadcasting (the search's hot path)
             q, qd, qdd = self._stack(q, qd, qdd)
         if self.fast is not None:
-            tau = self.fast.torques(*self._to_model(q, qd, qdd)) * self.desc.sign
+            tau = self.fast.axes_torques(self._offset_rad(), self._sign(), q, qd, qdd)
         else:
             tau = self.kernel(q.T, qd.T, qdd.T).T
         return tau if self.friction is None else tau + self.friction.torque(qd)
@@ -348,6 +348,13 @@ class Dynamics:
         for k, x in enumerate(th):  # not a hot path: tests and diagnostics only
             out[k] = pin.computePotentialEnergy(self.model, data, x)
         return out
+
+    def _offset_rad(self) -> np.ndarray:
+        """np.radians(desc.offset_deg) as :meth:`_theta` adds it (C float64 (6,))."""
+        return np.ascontiguousarray(np.radians(self.desc.offset_deg), dtype=float)
+
+    def _sign(self) -> np.ndarray:
+        return np.ascontiguousarray(np.broadcast_to(np.asarray(self.desc.sign, dtype=float), (6,)))
 
     def _theta(self, q):
         """Model joint angles [rad] from controller axes q [rad]: sign * q + offset."""

@@ -223,6 +223,27 @@ def _kernel(rot, pos, mass, com, inertia, comp_axis, comp_mass, comp_com, g,
                 dtau[d, k, comp_axis] -= dNS[comp_axis, 2]
 
 
+@njit(cache=True)
+def _axes_kernel(rot, pos, mass, com, inertia, comp_axis, comp_mass, comp_com, g, offset, sign, q, qd, qdd,
+                 tau):  # fmt: skip
+    """:func:`_kernel`'s torques in controller axes: theta = offset + sign q (and its rates) in,
+    sign x the model torques out (N, 6): the products :meth:`Dynamics.torques` took in numpy."""
+    n = q.shape[0]
+    th, thd, thdd = np.empty((n, 6)), np.empty((n, 6)), np.empty((n, 6))
+    for k in range(n):
+        for i in range(6):
+            th[k, i] = offset[i] + sign[i] * q[k, i]
+            thd[k, i] = sign[i] * qd[k, i]
+            thdd[k, i] = sign[i] * qdd[k, i]
+    none = np.zeros((0, n, 6))
+    model = np.empty((n, 6))
+    _kernel(rot, pos, mass, com, inertia, comp_axis, comp_mass, comp_com, g, th, thd, thdd, none, none, none,
+            np.zeros(0, dtype=np.int64), model, np.empty((0, n, 6)))
+    for k in range(n):
+        for i in range(6):
+            tau[k, i] = model[k, i] * sign[i]
+
+
 def _plain(x, shape) -> np.ndarray:
     """``x`` broadcast to ``shape`` as a writable C-contiguous float64 array (copied only if needed)."""
     x = np.asarray(x)
@@ -296,6 +317,16 @@ class FastRnea:
     def torques(self, th, thd, thdd) -> np.ndarray:
         """Model torques (N, 6) [Nm] for theta, theta-dot, theta-ddot (N, 6)."""
         return self._run(th, thd, thdd)[0]
+
+    def axes_torques(self, offset_rad, sign, q, qd, qdd) -> np.ndarray:
+        """Torques (N, 6) [Nm] in controller axes: ``sign`` x :meth:`torques` at theta =
+        ``offset_rad`` + ``sign`` q, ``sign`` qd, ``sign`` qdd (q, qd, qdd (N, 6) float64), in one
+        compiled call (the same products in the same order)."""
+        q, qd, qdd = (np.ascontiguousarray(x, dtype=np.float64) for x in (q, qd, qdd))
+        tau = np.empty(q.shape)
+        _axes_kernel(self.rot, self.pos, self.mass, self.com, self.inertia, self.comp_axis, self.comp_mass,
+                     self.comp_com, GRAVITY, offset_rad, sign, q, qd, qdd, tau)
+        return tau
 
     def tangents(self, th, thd, thdd, dth, dthd, dthdd, first=None) -> tuple[np.ndarray, np.ndarray]:
         """Torques (N, 6) and their directional derivatives (K, N, 6) along (K, N, 6) directions.

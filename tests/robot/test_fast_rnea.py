@@ -107,3 +107,15 @@ def test_dynamics_uses_the_compiled_kernel_and_keeps_the_numpy_one():
     numpy_tau = dyn.kernel(q.T, qd.T, qdd.T).T
     np.testing.assert_allclose(dyn.torques(q, qd, qdd), numpy_tau, rtol=0, atol=1e-9)
     assert build_dynamics(model="thesis2023").fast is None
+
+
+@pytest.mark.parametrize("kwargs", CASES)
+def test_axes_torques_are_the_model_kernel_in_controller_axes_bit_for_bit(kwargs):
+    """Dynamics.torques' one compiled call (controller axes in and out) gives what the model
+    kernel gives on theta = offset + sign q, times the sign, to the last bit (friction apart)."""
+    dyn = build_dynamics(**kwargs)
+    rng = np.random.default_rng(11)
+    q, qd, qdd = rng.uniform(-2, 2, (40, 6)), rng.uniform(-2, 2, (40, 6)), rng.uniform(-9, 9, (40, 6))
+    model = dyn.fast.torques(*dyn._to_model(q, qd, qdd)) * dyn.desc.sign
+    friction = 0.0 if dyn.friction is None else dyn.friction.torque(qd)
+    assert np.array_equal(dyn.torques(q, qd, qdd), model + friction)
