@@ -681,9 +681,17 @@ class ControllerMotion:
         if par.acceleration == "planning" or model is None:
             table = par.fallback_acc_deg_s2 * (par.acc_torque_share / 0.5 if model is not None else 1.0)
             return share * np.broadcast_to(table[None, :, None], (len(points_deg) - 1, 6, 2))
-        hold, diag = _point_dynamics(dyn, np.asarray(points_deg, dtype=float))
+        points_deg = np.asarray(points_deg, dtype=float)
+        hold, diag = _point_dynamics(dyn, points_deg)
         if par.acceleration == "torque_rotor":  # the motor's rotor seen at the output: J / i^2
             diag = diag + par.rotor_inertia_kgm2[None, :] / par.gear_ratio[None, :] ** 2
+        if _COMPILED:
+            out = np.empty((len(points_deg) - 1, 6, 2))
+            cap = par.acceleration_cap_deg_s2
+            _torque_accelerations(np.ascontiguousarray(share[:, :, 0]), hold, diag, par.acc_torque_share,
+                                  par.torque_nm, _NO_CAP if cap is None else cap, cap is not None,
+                                  par.acceleration == "torque_directional", points_deg, out)
+            return out
         top = par.acc_torque_share * par.torque_nm[None, :]
 
         def allowed(avail, inertia):
@@ -1023,6 +1031,49 @@ def _tcp_positions(desc, axes_deg, tool) -> np.ndarray:
 
 
 _COMPILED = True  # False: every run through the numpy path (the tests compare the two)
+_NO_CAP = np.full(6, np.inf)
+
+
+@njit(cache=True)
+def _npmax(x, y):
+    """np.maximum of two floats (NaN propagates)."""
+    if x != x or y != y:
+        return np.nan
+    return x if x >= y else y
+
+
+@njit(cache=True)
+def _npmin(x, y):
+    """np.minimum of two floats (NaN propagates)."""
+    if x != x or y != y:
+        return np.nan
+    return x if x <= y else y
+
+
+@njit(cache=True)
+def _allowed(avail, top, inertia, cap, capped):
+    a = _npmax(avail, 0.1 * top) / inertia * (180.0 / np.pi)
+    return _npmin(a, cap) if capped else a
+
+
+@njit(cache=True)
+def _torque_accelerations(share, hold, diag, k, torque, cap, capped, directional, points, out):
+    """:meth:`ControllerMotion.accelerations` of the torque models in one compiled pass (the
+    same operations as its numpy form, in the same order): out (S, 6, 2)."""
+    for n in range(out.shape[0]):
+        for i in range(6):
+            top = k * torque[i]
+            if directional:
+                x = points[n + 1, i] - points[n, i]
+                d = x if x != x else (1.0 if x > 0 else (-1.0 if x < 0 else 0.0))
+                up = _allowed(top - d * hold[n, i], top, diag[n, i], cap[i], capped)
+                brake = _allowed(top + d * hold[n + 1, i], top, diag[n + 1, i], cap[i], capped)
+            else:
+                a0 = _allowed(top - np.abs(hold[n, i]), top, diag[n, i], cap[i], capped)
+                a1 = _allowed(top - np.abs(hold[n + 1, i]), top, diag[n + 1, i], cap[i], capped)
+                up = brake = _npmin(a0, a1)
+            out[n, i, 0] = share[n, i] * up
+            out[n, i, 1] = share[n, i] * brake
 _PLANNERS: dict[bytes, _Planner] = {}  # $AXIS_JERK -> its planner (ruckig's calculate keeps no state)
 _NO_CHAIN = (np.zeros((3, 6)), np.zeros(6), np.zeros(6), np.zeros(6), np.zeros(6), np.eye(4))
 

@@ -246,7 +246,7 @@ class Dynamics:
         if not plain:  # a sampled motion's arrays need no broadcasting (the search's hot path)
             q, qd, qdd = self._stack(q, qd, qdd)
         if self.fast is not None:
-            tau = self.fast.axes_torques(self._offset_rad(), self._sign(), q, qd, qdd)
+            tau = self.fast.axes_torques(*self._axes_map(), q, qd, qdd)
         else:
             tau = self.kernel(q.T, qd.T, qdd.T).T
         return tau if self.friction is None else tau + self.friction.torque(qd)
@@ -349,12 +349,15 @@ class Dynamics:
             out[k] = pin.computePotentialEnergy(self.model, data, x)
         return out
 
-    def _offset_rad(self) -> np.ndarray:
-        """np.radians(desc.offset_deg) as :meth:`_theta` adds it (C float64 (6,))."""
-        return np.ascontiguousarray(np.radians(self.desc.offset_deg), dtype=float)
-
-    def _sign(self) -> np.ndarray:
-        return np.ascontiguousarray(np.broadcast_to(np.asarray(self.desc.sign, dtype=float), (6,)))
+    def _axes_map(self) -> tuple[np.ndarray, np.ndarray]:
+        """np.radians(desc.offset_deg) and desc.sign as :meth:`_theta` uses them (C float64 (6,)),
+        computed once per description object."""
+        cached = self.__dict__.get("_axes_map_of")
+        if cached is None or cached[0] is not self.desc:
+            offset = np.ascontiguousarray(np.radians(self.desc.offset_deg), dtype=float)
+            sign = np.ascontiguousarray(np.broadcast_to(np.asarray(self.desc.sign, dtype=float), (6,)))
+            cached = self.__dict__["_axes_map_of"] = (self.desc, offset, sign)
+        return cached[1], cached[2]
 
     def _theta(self, q):
         """Model joint angles [rad] from controller axes q [rad]: sign * q + offset."""

@@ -94,8 +94,10 @@ def test_with_a_tool(variants, monkeypatch):
                                      {"setpoint_filter": "moving_average_lag", "setpoint_filter_lag_s": 0.0},
                                      {"setpoint_filter": "second_order"},
                                      {"setpoint_filter": "moving_average_lag", "setpoint_filter_lag_s": 0.05},
-                                     {"blend_not_before": 0.2}])
-def test_other_filters_and_blend_starts(variants, changes, monkeypatch):
+                                     {"blend_not_before": 0.2}, {"acceleration": "torque_rotor"},
+                                     {"acceleration": "torque_directional",
+                                      "acceleration_cap_deg_s2": [300.0, 200.0, 250.0, 260.0, 260.0, 400.0]}])
+def test_other_filters_blend_starts_and_accelerations(variants, changes, monkeypatch):
     desc = load_robot()
     desc = dataclasses.replace(desc, raw={**desc.raw, "motion": {**desc.raw["motion"], **changes}})
     dyn = build_dynamics(desc)
