@@ -491,12 +491,28 @@ def _path_limits_kernel(dist, moving, amax, vmax, jerk, rows):
 def _path_accelerations(points, acc) -> tuple:
     """Per segment from rest, the path accelerations (speeding up, braking) of its synchronous
     PTP as :meth:`_Planner.plan` computes them: all a superposed run reads of ``acc``."""
-    out = []
-    for n in range(len(points) - 1):
-        dist = np.abs(points[n + 1] - points[n])
-        moving = dist > 1e-12
-        out.append(tuple(_path_limits(dist, moving, acc[n])) if moving.any() else (0.0, 0.0))
-    return tuple(out)
+    out = np.empty((len(points) - 1, 5))
+    _ptp_limits_kernel(np.ascontiguousarray(points, dtype=float), np.ascontiguousarray(acc, dtype=float),
+                       _NO_CAP, _NO_CAP, out)
+    return tuple((a, b) if moving else (0.0, 0.0) for moving, a, b, _, _ in out.tolist())
+
+
+@njit(cache=True)
+def _ptp_limits_kernel(points, amax, vmax, jerk, out):
+    """:func:`_path_limits` of every segment between points (S + 1, 6) from rest, with
+    ``amax`` (S, 6, 2): out (S, 5) = whether an axis moves, then the path's speeding up,
+    braking, speed and jerk limits (the same quotients and minima)."""
+    for n in range(out.shape[0]):
+        out[n, 0] = 0.0
+        out[n, 1:] = np.inf
+        for i in range(6):
+            d = np.abs(points[n + 1, i] - points[n, i])
+            if d > 1e-12:
+                out[n, 0] = 1.0
+                out[n, 1] = min(out[n, 1], amax[n, i, 0] / d)
+                out[n, 2] = min(out[n, 2], amax[n, i, 1] / d)
+                out[n, 3] = min(out[n, 3], vmax[i] / d)
+                out[n, 4] = min(out[n, 4], jerk[i] / d)
 
 
 def _run_key(model, desc, par, points, segments, acc, tool, step, next_motion) -> tuple:
@@ -611,11 +627,19 @@ class _Planner:
     def path(self, q0, target, vmax, amax, n: int):
         """The synchronous PTP from rest at ``q0`` to ``target``: its path parameter's pieces
         (5, 9) (:func:`_path_pieces`) and duration [s]; (None, 0.0) when no axis moves."""
-        dist = np.abs(target - q0)
-        moving = dist > 1e-12
-        if not moving.any():
-            return None, 0.0
-        speed_up, brake, speed, jerk = _path_limits(dist, moving, amax, vmax, self.jerk)
+        if _COMPILED:
+            out = np.empty((1, 5))
+            _ptp_limits_kernel(np.vstack((q0, target)), np.ascontiguousarray(amax, dtype=float)[None],
+                               np.ascontiguousarray(vmax, dtype=float), self.jerk, out)
+            moving, speed_up, brake, speed, jerk = out[0].tolist()
+            if not moving:
+                return None, 0.0
+        else:
+            dist = np.abs(target - q0)
+            moving = dist > 1e-12
+            if not moving.any():
+                return None, 0.0
+            speed_up, brake, speed, jerk = _path_limits(dist, moving, amax, vmax, self.jerk)
         inp = self.inp1
         inp.max_velocity = [speed]
         inp.max_jerk = [jerk]
@@ -1101,7 +1125,28 @@ def _planner_of(jerk) -> _Planner:
 
 def _chain_of(desc, tool):
     """The compiled C_DIS distance's constants: the DH angles' sign, offset and theta offset
-    (3, 6), the chain's d, a [mm], cos and sin alpha, and the flange (with ``tool``) in DH frame 6."""
+    (3, 6), the chain's d, a [mm], cos and sin alpha, and the flange (with ``tool``) in DH frame 6;
+    kept for the last tool (a frame, not an array) of each description."""
+    if tool is None:
+        which = None
+    elif hasattr(tool, "x"):  # a KUKA frame, by value (it may change in place)
+        which = (tool.x, tool.y, tool.z, tool.a, tool.b, tool.c)
+    else:  # a matrix
+        return _chain_constants(desc, tool)
+    hit = _TOOL_CHAINS.get(id(desc))
+    if hit is not None and hit[0] is desc and hit[1] == which:
+        return hit[2]
+    if len(_TOOL_CHAINS) >= _PARAMS_KEPT:
+        _TOOL_CHAINS.pop(next(iter(_TOOL_CHAINS)))
+    chain = _chain_constants(desc, tool)
+    _TOOL_CHAINS[id(desc)] = (desc, which, chain)
+    return chain
+
+
+_TOOL_CHAINS: dict[int, tuple] = {}  # id(desc) -> (desc, the tool's frame, _chain_constants(desc, tool))
+
+
+def _chain_constants(desc, tool):
     from ..robot.frames import as_matrix
 
     d_mm, a_mm, ca, sa, flange = _remembered(_CHAINS, desc, _dh_constants)

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 import krlopt.motion.controller as controller
+from krlopt.krl.model import Frame
 from krlopt.motion.base import Approximation, NextMotion, PtpSegment
 from krlopt.motion.controller import ControllerMotion
 from krlopt.motion.variants import stored_variants
@@ -84,10 +85,13 @@ def test_every_variant_and_move_bit_for_bit(variants, step, monkeypatch):
 
 
 def test_with_a_tool(variants, monkeypatch):
-    tool = np.array([100.0, -50.0, 300.0, 10.0, 20.0, 30.0])
     dyn = variants[0][1]
-    for segments in _moves()[1:]:
-        _assert_same(*_both(dyn, START, segments, tool=tool, monkeypatch=monkeypatch))
+    frame = Frame(100.0, -50.0, 300.0, 10.0, 20.0, 30.0)
+    for tool in (np.array([100.0, -50.0, 300.0, 10.0, 20.0, 30.0]), frame):
+        for segments in _moves()[1:]:
+            _assert_same(*_both(dyn, START, segments, tool=tool, monkeypatch=monkeypatch))
+    frame.z = 600.0  # the same frame object, changed: its new TCP, not the kept one
+    _assert_same(*_both(dyn, START, _moves()[1], tool=frame, monkeypatch=monkeypatch))
 
 
 @pytest.mark.parametrize("changes", [{"setpoint_filter": "none"}, {"setpoint_filter_s": 0.0},
