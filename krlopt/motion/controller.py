@@ -91,6 +91,7 @@ from .setpoint_kernels import (
 )
 from .setpoint_kernels import PIECES as _PIECES
 from .setpoint_kernels import SWITCH_POINTS as _SWITCH_POINTS
+from .trajectory import sample_times
 
 _MODES = {"cdis": CDIS, "cptp": CPTP, "cvel": CVEL}
 _FLOOR = 0.02  # least share of an axis' own limits in a replan (a short axis must still stop)
@@ -493,25 +494,27 @@ def _path_accelerations(points, acc) -> tuple:
     PTP as :meth:`_Planner.plan` computes them: all a superposed run reads of ``acc``."""
     out = np.empty((len(points) - 1, 5))
     _ptp_limits_kernel(np.ascontiguousarray(points, dtype=float), np.ascontiguousarray(acc, dtype=float),
-                       _NO_CAP, _NO_CAP, out)
+                       _NO_CAP, np.full(len(out), 100.0), _NO_CAP, out)
     return tuple((a, b) if moving else (0.0, 0.0) for moving, a, b, _, _ in out.tolist())
 
 
 @njit(cache=True)
-def _ptp_limits_kernel(points, amax, vmax, jerk, out):
+def _ptp_limits_kernel(points, amax, speed, vel_percent, jerk, out):
     """:func:`_path_limits` of every segment between points (S + 1, 6) from rest, with
-    ``amax`` (S, 6, 2): out (S, 5) = whether an axis moves, then the path's speeding up,
-    braking, speed and jerk limits (the same quotients and minima)."""
+    ``amax`` (S, 6, 2) and the axes' speeds ``speed`` (6,) x VEL % (S,) / 100: out (S, 5) =
+    whether an axis moves, then the path's speeding up, braking, speed and jerk limits (the same
+    quotients and minima)."""
     for n in range(out.shape[0]):
         out[n, 0] = 0.0
         out[n, 1:] = np.inf
+        share = vel_percent[n] / 100.0
         for i in range(6):
             d = np.abs(points[n + 1, i] - points[n, i])
             if d > 1e-12:
                 out[n, 0] = 1.0
                 out[n, 1] = min(out[n, 1], amax[n, i, 0] / d)
                 out[n, 2] = min(out[n, 2], amax[n, i, 1] / d)
-                out[n, 3] = min(out[n, 3], vmax[i] / d)
+                out[n, 3] = min(out[n, 3], speed[i] * share / d)
                 out[n, 4] = min(out[n, 4], jerk[i] / d)
 
 
@@ -627,19 +630,14 @@ class _Planner:
     def path(self, q0, target, vmax, amax, n: int):
         """The synchronous PTP from rest at ``q0`` to ``target``: its path parameter's pieces
         (5, 9) (:func:`_path_pieces`) and duration [s]; (None, 0.0) when no axis moves."""
-        if _COMPILED:
-            out = np.empty((1, 5))
-            _ptp_limits_kernel(np.vstack((q0, target)), np.ascontiguousarray(amax, dtype=float)[None],
-                               np.ascontiguousarray(vmax, dtype=float), self.jerk, out)
-            moving, speed_up, brake, speed, jerk = out[0].tolist()
-            if not moving:
-                return None, 0.0
-        else:
-            dist = np.abs(target - q0)
-            moving = dist > 1e-12
-            if not moving.any():
-                return None, 0.0
-            speed_up, brake, speed, jerk = _path_limits(dist, moving, amax, vmax, self.jerk)
+        dist = np.abs(target - q0)
+        moving = dist > 1e-12
+        if not moving.any():
+            return None, 0.0
+        return self.path_of(*_path_limits(dist, moving, amax, vmax, self.jerk), n)
+
+    def path_of(self, speed_up: float, brake: float, speed: float, jerk: float, n: int):
+        """:meth:`path` from the path's limits."""
         inp = self.inp1
         inp.max_velocity = [speed]
         inp.max_jerk = [jerk]
@@ -799,8 +797,6 @@ class ControllerMotion:
     def _sampled_numpy(self, dyn, desc, par, start, targets, points, acc, segments, tool, step, kind, raw):
         """The blend model's sources (numpy and ruckig) sampled through the setpoint filter:
         the planned end, duration, t, q, qd, qdd, switch times, plans, begins, next motion's start."""
-        from .trajectory import sample_times
-
         join = {"superpose": self._superposed, "replan": self._replanned, "quintic": self._quintic}[par.blend]
         sources, t0, switches, plan_s, begins, end_switch = join(desc, points, segments, acc, par, tool, step)
         next_start = None if end_switch is None else \
@@ -827,28 +823,23 @@ class ControllerMotion:
         """:meth:`_superposed` (no speed-limited delay) and its sampling through the setpoint
         filter (``kind``; ``raw``: none) in two compiled passes, the IIR filters' recursion apart:
         the same figures, bit for bit. Returns what :meth:`_sampled_numpy` returns."""
-        from .trajectory import sample_times
-
         n_seg = len(segments)
         planner = _planner_of(par.jerk_deg_s3)
+        segs = np.array([(_MODES.get(s.approx.mode, -1), s.approx.value, s.approx.blends, s.vel_percent)
+                         for s in segments], dtype=float)
+        limits = np.empty((n_seg, 5))
+        _ptp_limits_kernel(points, acc, par.speed_deg_s, segs[:, 3], planner.jerk, limits)
         paths = np.zeros((n_seg, 5, _PIECES))
         durs = np.zeros(n_seg)
-        moving = np.zeros(n_seg, dtype=np.bool_)
-        for n, seg in enumerate(segments):
-            vmax = par.speed_deg_s * (seg.vel_percent / 100.0)
-            path, durs[n] = planner.path(points[n], points[n + 1], vmax, acc[n], n)
-            if path is not None:
-                paths[n], moving[n] = path, True
-        modes = np.array([_MODES.get(s.approx.mode, -1) for s in segments], dtype=np.int64)
-        values = np.array([float(s.approx.value) for s in segments])
-        blends = np.array([bool(s.approx.blends) for s in segments], dtype=np.bool_)
-        vel = np.array([float(s.vel_percent) for s in segments])
-        chain = _chain_of(desc, tool) if np.any(modes[blends] == CDIS) else _NO_CHAIN
+        for n, (moving, speed_up, brake, speed, jerk) in enumerate(limits.tolist()):
+            if moving:
+                paths[n], durs[n] = planner.path_of(speed_up, brake, speed, jerk, n)
+        cdis = any(s.approx.blends and s.approx.mode == "cdis" for s in segments)
+        chain, end = _chain_of(desc, tool) if cdis else _NO_CHAIN
         src = np.empty((6, n_seg, 6, _PIECES + 2))
         meta = np.empty(2 * n_seg + 2)
-        superposed_sources(paths, durs, moving, points, blends, modes, values, vel,
-                           float(par.blend_not_before), float(step), par.speed_deg_s, par.apo_dis_ptp_deg,
-                           *chain, src, meta)
+        superposed_sources(paths, durs, limits[:, 0] != 0.0, points, segs, float(par.blend_not_before),
+                           float(step), par.speed_deg_s, par.apo_dis_ptp_deg, chain, end, src, meta)
         t_end = float(meta[2 * n_seg])
 
         def setpoints(times, filt):
@@ -865,11 +856,12 @@ class ControllerMotion:
             t, q, qd, qdd = _iir(setpoints, points[0], points[-1], t_end, kind, filt,
                                  par.standstill_tolerance_deg, step, par.setpoint_filter_lag_s)
             duration = float(t[-1])
-        switches = [None if np.isnan(x) else float(x) for x in meta[:n_seg]]
-        begins = [float(x) for x in meta[n_seg:2 * n_seg]]
-        end_switch = float(meta[2 * n_seg + 1])
-        next_start = None if np.isnan(end_switch) else begins[-1] + end_switch
-        plan_s = [float(x) for x in durs]
+        meta = meta.tolist()
+        switches = [None if x != x else x for x in meta[:n_seg]]  # NaN: none
+        begins = meta[n_seg:2 * n_seg]
+        end_switch = meta[2 * n_seg + 1]
+        next_start = None if end_switch != end_switch else begins[-1] + end_switch
+        plan_s = durs.tolist()
         return t_end, duration, t, q, qd, qdd, switches, plan_s, begins, next_start
 
     def _next_key(self, dyn, par, segments) -> tuple | None:
@@ -1099,7 +1091,7 @@ def _torque_accelerations(share, hold, diag, k, torque, cap, capped, directional
             out[n, i, 0] = share[n, i] * up
             out[n, i, 1] = share[n, i] * brake
 _PLANNERS: dict[bytes, _Planner] = {}  # $AXIS_JERK -> its planner (ruckig's calculate keeps no state)
-_NO_CHAIN = (np.zeros((3, 6)), np.zeros(6), np.zeros(6), np.zeros(6), np.zeros(6), np.eye(4))
+_NO_CHAIN = (np.zeros((7, 6)), np.eye(4))
 
 
 def _compiled_run(desc, par, segments) -> bool:
@@ -1124,8 +1116,9 @@ def _planner_of(jerk) -> _Planner:
 
 
 def _chain_of(desc, tool):
-    """The compiled C_DIS distance's constants: the DH angles' sign, offset and theta offset
-    (3, 6), the chain's d, a [mm], cos and sin alpha, and the flange (with ``tool``) in DH frame 6;
+    """The compiled C_DIS distance's constants (:func:`.setpoint_kernels.superposed_sources`):
+    the DH angles' sign, offset and theta offset, the chain's d, a [mm], cos and sin alpha (7, 6),
+    and the flange (with ``tool``) in DH frame 6;
     kept for the last tool (a frame, not an array) of each description."""
     if tool is None:
         which = None
@@ -1153,9 +1146,9 @@ def _chain_constants(desc, tool):
     end = flange if tool is None else np.ascontiguousarray(flange @ as_matrix(tool), dtype=float)
     sign = desc.sign if desc.dh_sign is None else desc.dh_sign
     offset = desc.offset_deg if desc.dh_offset_deg is None else desc.dh_offset_deg
-    dh = np.ascontiguousarray(np.broadcast_to(np.array([sign, offset, desc.theta_offset_deg], dtype=float),
-                                              (3, 6)))
-    return dh, d_mm, a_mm, ca, sa, end
+    chain = np.array([np.broadcast_to(np.asarray(x, dtype=float), (6,))
+                      for x in (sign, offset, desc.theta_offset_deg, d_mm, a_mm, ca, sa)])
+    return chain, end
 
 
 _DELAY_STEP_S = 0.001  # the grid on which a speed-limited blend's delay is searched

@@ -148,8 +148,7 @@ def _pieces_into(path, dur, moving, q0, target, t0, lead, s, j, p, v, a, cum):
 
 
 @njit(cache=True)
-def _switch(s, j, p, v, a, cum, dur, target, half, step, mode, value, vel_percent, speed, apo, dh, d_mm,
-            a_mm, ca, sa, end):
+def _switch(s, j, p, v, a, cum, dur, target, half, step, mode, value, vel_percent, speed, apo, chain, end):
     """:meth:`.controller.ControllerMotion._switch_time` on one PTP's own pieces (no lead)."""
     earliest = half * dur
     npts = min(max(int(np.ceil((dur - earliest) / step)), 1), SWITCH_POINTS) + 1
@@ -179,9 +178,9 @@ def _switch(s, j, p, v, a, cum, dur, target, half, step, mode, value, vel_percen
         for r in range(npts + 1):
             for i in range(6):
                 x = q[r, i] if r < npts else target[i]
-                theta[r, i] = (x * dh[0, i] + dh[1, i] + dh[2, i]) * DEG_TO_RAD
+                theta[r, i] = (x * chain[0, i] + chain[1, i] + chain[2, i]) * DEG_TO_RAD
         pos = np.empty((npts + 1, 3))
-        _dh_positions_kernel(theta, d_mm, a_mm, ca, sa, end, pos)
+        _dh_positions_kernel(theta, chain[3], chain[4], chain[5], chain[6], end, pos)
         for r in range(npts):
             dx, dy, dz = pos[r, 0] - pos[npts, 0], pos[r, 1] - pos[npts, 1], pos[r, 2] - pos[npts, 2]
             dist[r] = np.sqrt(dx * dx + dy * dy + dz * dz)
@@ -204,15 +203,18 @@ def _switch(s, j, p, v, a, cum, dur, target, half, step, mode, value, vel_percen
 
 
 @njit(cache=True)
-def superposed_sources(paths, durs, moving, points, blends, modes, values, vel_percent, half, step, speed,
-                       apo, dh, d_mm, a_mm, ca, sa, end, src, meta):
+def superposed_sources(paths, durs, moving, points, segs, half, step, speed, apo, chain, end, src, meta):
     """:meth:`.controller.ControllerMotion._superposed` without a speed-limited delay, from the
     segments' ruckig paths (S, 5, 9) and planned durations (S,): every PTP's pieces with its
     lead into ``src`` (6, S, 6, 11): s, j, p, v, a, cum), and into ``meta`` (2 S + 2,) the switch
     times (NaN: none), the segments' begins, the planned end and the last segment's local switch
-    time (NaN: it does not blend). ``dh`` (3, 6): the DH angles' sign, offset and theta offset
-    (theta = A sign + offset + theta offset, the C_DIS blend start's TCP distance)."""
+    time (NaN: it does not blend). ``segs`` (S, 4): per segment its approximation's mode (CDIS,
+    CPTP, CVEL), value, whether it blends (1.0) and its VEL %. ``chain`` (7, 6), for the C_DIS
+    blend start's TCP distance: the DH angles' sign, offset and theta offset (theta = A sign +
+    offset + theta offset), d, a [mm], cos and sin alpha; ``end`` (4, 4) the flange (and tool) in
+    DH frame 6."""
     n_seg = durs.shape[0]
+    blends = segs[:, 2] != 0.0
     alone = np.empty((6, 6, PIECES + 1))
     t0, last_end = 0.0, 0.0
     end_switch = np.nan
@@ -231,7 +233,7 @@ def superposed_sources(paths, durs, moving, points, blends, modes, values, vel_p
         _pieces_into(paths[n], dur, moving[n], q0, target, 0.0, False, alone[0], alone[1], alone[2],
                      alone[3], alone[4], alone[5])
         ts = _switch(alone[0], alone[1], alone[2], alone[3], alone[4], alone[5], dur, target, half, step,
-                     modes[n], values[n], vel_percent[n], speed, apo, dh, d_mm, a_mm, ca, sa, end)
+                     int(segs[n, 0]), segs[n, 1], segs[n, 3], speed, apo, chain, end)
         if final:
             end_switch = ts
             t0 += dur
