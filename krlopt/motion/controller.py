@@ -86,6 +86,7 @@ from .setpoint_kernels import (
     _filtered_kernel,
     _integrals_kernel,
     _raw_kernel,
+    _switch,
     superposed_samples,
     superposed_sources,
 )
@@ -892,7 +893,7 @@ class ControllerMotion:
         acc = self.accelerations(dyn, np.vstack((target, goal)), [nxt.acc_percent], par, [nxt.vel_percent])
         vmax = par.speed_deg_s * (nxt.vel_percent / 100.0)
         zero = np.zeros(6)
-        pieces, plan = _Planner(par.jerk_deg_s3).plan((np.asarray(target, float), zero, zero), goal, vmax,
+        pieces, plan = _planner_of(par.jerk_deg_s3).plan((np.asarray(target, float), zero, zero), goal, vmax,
                                                       acc[0], 0)
         after = _Setpoint(_with_rest(pieces, plan, goal))
         return switch + _speed_delay((sources[-1][0], begin + dur, seg.vel_percent), after, plan, switch,
@@ -901,7 +902,7 @@ class ControllerMotion:
     def _replanned(self, desc, points, segments, acc, par, tool, step):
         """Blend = ruckig's replan from the moving state at the switch: ONE joined setpoint."""
         targets = points[1:]
-        planner = _Planner(par.jerk_deg_s3)
+        planner = _planner_of(par.jerk_deg_s3)
         sync = None
         zero = np.zeros(6)
         parts = []
@@ -945,14 +946,14 @@ class ControllerMotion:
         """Blend = a quintic per axis from the switch to the first motion's end (krlopt.motion.polyblend)."""
         from .polyblend import quintic_blended
 
-        return quintic_blended(self, _Planner(par.jerk_deg_s3), _Setpoint, desc, points, segments, acc, par,
-                               tool, step)
+        return quintic_blended(self, _planner_of(par.jerk_deg_s3), _Setpoint, desc, points, segments, acc,
+                               par, tool, step)
 
     def _superposed(self, desc, points, segments, acc, par, tool, step):
         """Blend = superposition: every PTP is its own synchronous rest-to-rest profile, the next
         one starting at the switch time; the setpoint is the sum of their displacements."""
         targets = points[1:]
-        planner = _Planner(par.jerk_deg_s3)
+        planner = _planner_of(par.jerk_deg_s3)
         zero = np.zeros(6)
         sources = []
         t0, end = 0.0, 0.0
@@ -985,9 +986,15 @@ class ControllerMotion:
         return sources, max(end, t0), switches, plan_s, begins, end_switch
 
     def _switch_time(self, desc, plan, dur, target, seg, par, tool, step) -> float:
-        """Local time in the plan (a :class:`_Setpoint`, ``dur`` long) at which the blend starts."""
+        """Local time in the plan (a :class:`_Setpoint`, ``dur`` long) at which the blend starts
+        (compiled: :func:`.setpoint_kernels._switch`, the same figures)."""
         earliest = par.blend_not_before * dur
         mode, value = seg.approx.mode, float(seg.approx.value)
+        if _COMPILED and mode in _MODES and (mode != "cdis" or desc.has_dh):
+            chain, end = _chain_of(desc, tool) if mode == "cdis" else _NO_CHAIN
+            return float(_switch(*plan.arrays, float(dur), np.ascontiguousarray(target, dtype=float),
+                                 float(par.blend_not_before), float(step), _MODES[mode], value,
+                                 float(seg.vel_percent), par.speed_deg_s, par.apo_dis_ptp_deg, chain, end))
         # the crossing is found on at most _SWITCH_POINTS samples and interpolated linearly:
         # the distances are smooth, and the forward kinematics' cost is per call and sample
         points = min(max(int(np.ceil((dur - earliest) / step)), 1), _SWITCH_POINTS) + 1
