@@ -118,3 +118,14 @@ def test_speed_limited_blend_keeps_the_numpy_path(monkeypatch):
     monkeypatch.setattr(ControllerMotion, "_superposed_compiled", lambda *a: called.append(a))
     ControllerMotion().run(dyn, START, _moves()[1])
     assert not called
+
+
+def test_a_reused_planner_plans_as_a_fresh_one(variants, monkeypatch):
+    """One ruckig planner per $AXIS_JERK serves every run: a run after others (replans from a
+    moving state included) is the run a fresh planner gives."""
+    for _, dyn in variants:
+        monkeypatch.setattr(controller, "_PLANNERS", {})
+        first = [ControllerMotion().run(dyn, START, segments) for segments in _moves()]
+        again = [ControllerMotion().run(dyn, START, segments) for segments in reversed(_moves())]
+        for a, b in zip(first, reversed(again), strict=True):
+            _assert_same(a, b)
