@@ -751,6 +751,7 @@ class ControllerMotion:
             if len(memo) >= _MEMO_KEPT:
                 memo.pop(next(iter(memo)))
             memo[key] = hit
+            return hit  # its info holds this variant's accelerations
         own = acc.max(axis=-1)
         if np.array_equal(own, hit.info["acceleration_deg_s2"]):
             return hit

@@ -43,11 +43,11 @@ def sample_times(duration: float, step: float = DEFAULT_STEP_S) -> np.ndarray:
     if not (np.isfinite(step) and 0 < step <= duration):
         raise ValueError(f"sample step must be in (0, duration], got {step!r}")
     n = int(np.floor(duration / step + 1e-9))
-    t = step * np.arange(n + 1)
-    if duration - t[-1] > 1e-9 * step:
-        t = np.append(t, duration)
-    else:
-        t[-1] = duration
+    last = step * float(n)  # what step * np.arange(n + 1) ends with
+    extra = duration - last > 1e-9 * step
+    t = np.arange(n + 1 + extra, dtype=float)
+    t *= step
+    t[-1] = duration
     return t
 
 

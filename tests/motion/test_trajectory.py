@@ -67,3 +67,18 @@ def test_midpoint_helper():
 def test_bad_grids_raise(bad):
     with pytest.raises(ValueError):
         sample_times(*bad)
+
+
+def test_sample_times_are_the_step_multiples_and_the_end_bit_for_bit():
+    """0, step, 2 step, ... as step x k, then t_e (appended, or replacing a last multiple within
+    1e-9 step of it): the grid the energies sum over, for random and grid-aligned durations."""
+    rng = np.random.default_rng(5)
+    durations = [*(rng.random(300) * 4 + 0.01), *(0.004 * k for k in range(1, 400)), 1.2 + 1e-13, 0.5 - 1e-13]
+    for step in (0.001, 0.004, 0.008):
+        for duration in (d for d in durations if d >= step):
+            n = int(np.floor(duration / step + 1e-9))
+            want = step * np.arange(n + 1)
+            if duration - want[-1] > 1e-9 * step:
+                want = np.append(want, duration)
+            want[-1] = duration
+            assert np.array_equal(sample_times(duration, step), want)
