@@ -276,6 +276,9 @@ def percent_factors(par: MotionParameters, acc_percent, vel_percent=None) -> np.
       axis (``vel_acceleration_knee_percent``, ``vel_acceleration_exponent``; e = 2 keeps the
       acceleration distance constant; a knee of 0, or none: no VEL dependence).
     """
+    if all(a == 100.0 for a in acc_percent) and (vel_percent is None or par.vel_knee_percent is None
+                                                 or all(v == 100.0 for v in vel_percent)):
+        return np.ones((len(acc_percent), 6))  # 1 ** p and min(1, 100 / knee) ** e: exactly 1
     acc = np.asarray(acc_percent, dtype=float)[:, None] / 100.0
     out = acc if par.acc_percent_exponent is None else acc ** par.acc_percent_exponent[None, :]
     out = np.broadcast_to(out, (len(acc), 6))

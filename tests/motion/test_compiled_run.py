@@ -129,3 +129,20 @@ def test_a_reused_planner_plans_as_a_fresh_one(variants, monkeypatch):
         again = [ControllerMotion().run(dyn, START, segments) for segments in reversed(_moves())]
         for a, b in zip(first, reversed(again), strict=True):
             _assert_same(a, b)
+
+
+def test_percent_factors_at_full_vel_and_acc_are_the_law_exactly():
+    """VEL/ACC 100 % (the shortcut: ones) gives what the law gives, (ACC/100)^p x min(1,
+    (VEL/knee))^e, for every stored variant's parameters, and the law holds below 100 %."""
+    for v in stored_variants(load_robot()):
+        par = controller.motion_parameters(v.desc)
+        for acc, vel in ((100.0, 100.0), (55.0, 100.0), (100.0, 40.0), (30.0, 70.0)):
+            want = np.full(6, acc / 100.0)
+            if par.acc_percent_exponent is not None:
+                want = want ** par.acc_percent_exponent
+            if par.vel_knee_percent is not None:
+                knee = par.vel_knee_percent
+                ratio = np.where(knee > 0, vel / np.maximum(knee, 1e-300), 1.0)
+                want = want * np.minimum(1.0, ratio) ** par.vel_exponent
+            got = controller.percent_factors(par, [acc, acc], [vel, vel])
+            assert got.shape == (2, 6) and np.array_equal(got, np.vstack((want, want))), (v.name, acc, vel)
