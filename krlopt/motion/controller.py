@@ -87,6 +87,7 @@ from .setpoint_kernels import (
     _integrals_kernel,
     _raw_kernel,
     _switch,
+    segments_at,
     superposed_samples,
     superposed_sources,
 )
@@ -785,13 +786,12 @@ class ControllerMotion:
                 dyn, desc, par, start, targets, points, acc, segments, tool, step, kind, raw)
         # a segment commands from its start on: the switch time of a blend, the end of the
         # previous plan after an exact stop
-        bounds = np.array(begins[1:] + [np.inf])
-        seg_index = np.minimum(np.searchsorted(bounds, t, side="right"), len(segments) - 1)
-        vel = np.array([s.vel_percent for s in segments]) / 100.0
+        seg_index, limit = np.empty(len(t), dtype=np.int64), np.empty((len(t), 6))
+        segments_at(t, np.array(begins, dtype=float), np.array([float(s.vel_percent) for s in segments]),
+                    par.speed_deg_s, seg_index, limit)
         return SampledMotion(
             model=self.name, t=t, q=q, qd=qd, qdd=qdd, duration_s=float(duration),
-            step_s=float(step), energy_dt_s=float(step), segment=seg_index,
-            speed_limit_deg_s=par.speed_deg_s[None, :] * vel[seg_index][:, None],
+            step_s=float(step), energy_dt_s=float(step), segment=seg_index, speed_limit_deg_s=limit,
             info={"switch_s": switches, "plan_s": plan_s, "planned_end_s": t0,
                   "setpoint_filter_s": filt, "setpoint_filter": kind, "blend": par.blend,
                   "acceleration_deg_s2": acc.max(axis=-1),  # (S, 6): the larger of speeding up, braking

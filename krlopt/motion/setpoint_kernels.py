@@ -271,3 +271,19 @@ def superposed_samples(src, points, t, filt, out):
                 else:
                     out[0, r, i] = out[0, r, i] + (one[0, r, i] - q0[i])
                     out[1, r, i], out[2, r, i] = out[1, r, i] + one[1, r, i], out[2, r, i] + one[2, r, i]
+
+
+@njit(cache=True)
+def segments_at(t, begins, vel_percent, speed, seg, limit):
+    """Per sample time (sorted, M,) the segment commanding it (the last whose begin it has
+    reached; ``begins`` (S,) non-decreasing) into ``seg`` (M,), and the axis speed limits x its
+    VEL % / 100 into ``limit`` (M, 6)."""
+    n_seg = begins.shape[0]
+    k = 0
+    for r in range(t.shape[0]):
+        while k + 1 < n_seg and begins[k + 1] <= t[r]:
+            k += 1
+        seg[r] = k
+        share = vel_percent[k] / 100.0
+        for i in range(6):
+            limit[r, i] = speed[i] * share

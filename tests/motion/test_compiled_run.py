@@ -12,6 +12,7 @@ import krlopt.motion.controller as controller
 from krlopt.krl.model import Frame
 from krlopt.motion.base import Approximation, NextMotion, PtpSegment
 from krlopt.motion.controller import ControllerMotion
+from krlopt.motion.setpoint_kernels import segments_at
 from krlopt.motion.variants import stored_variants
 from krlopt.robot.description import load_robot
 from krlopt.robot.dynamics import build_dynamics
@@ -146,3 +147,21 @@ def test_percent_factors_at_full_vel_and_acc_are_the_law_exactly():
                 want = want * np.minimum(1.0, ratio) ** par.vel_exponent
             got = controller.percent_factors(par, [acc, acc], [vel, vel])
             assert got.shape == (2, 6) and np.array_equal(got, np.vstack((want, want))), (v.name, acc, vel)
+
+
+def test_segments_at_is_numpy_searchsorted_and_the_vel_scaled_speeds():
+    """The compiled segment index and speed limits per sample against numpy's searchsorted over
+    the segments' begins (zero-length segments and samples at a begin included)."""
+    rng = np.random.default_rng(9)
+    for _ in range(500):
+        n = int(rng.integers(1, 5))
+        lengths = rng.random(n) * (rng.random(n) > 0.2)
+        begins = np.concatenate([[0.0], np.cumsum(lengths)[:-1]])
+        t = np.sort(np.concatenate([rng.random(50) * (begins[-1] + 1.0), begins]))
+        vel, speed = rng.choice([100.0, 55.0, 30.0, 12.5], n), rng.random(6) * 200
+        bounds = np.append(begins[1:], np.inf)
+        want = np.minimum(np.searchsorted(bounds, t, side="right"), n - 1)
+        seg, limit = np.empty(len(t), dtype=np.int64), np.empty((len(t), 6))
+        segments_at(t, begins, vel, speed, seg, limit)
+        assert np.array_equal(seg, want)
+        assert np.array_equal(limit, speed[None, :] * (vel / 100.0)[want][:, None])
