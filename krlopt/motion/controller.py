@@ -62,7 +62,10 @@ t_e / N instead, :mod:`krlopt.motion.trajectory`).
 Parameters are data (``[motion]`` of the robot description, read only by
 :func:`motion_parameters`). Speed: ruckig's per-axis profiles (a brake pre-profile and seven
 constant-jerk phases) are evaluated, and filtered, by compiled kernels over the whole grid
-(``benchmarks/bench_motion.py``: about 0.5-0.6 ms per two-segment run).
+(:mod:`.setpoint_kernels`); a superposed run (every variant but the replan blend) is ruckig plus
+two compiled passes, its blend starts, accelerations and path limits too, bit for bit the numpy
+path kept for the other structures (``_COMPILED = False`` runs everything through it;
+``benchmarks/bench_motion.py``: about 0.2 ms per two-segment run, 0.6 ms before).
 """
 
 from __future__ import annotations
