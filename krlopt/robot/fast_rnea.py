@@ -350,8 +350,9 @@ class FastRnea:
 
 
 def warm_up() -> None:
-    """Compile (or load from the cache) the kernel once, e.g. in a worker's initializer."""
+    """Compile (or load from the cache) the kernels once, e.g. in a worker's initializer."""
     eye = np.broadcast_to(np.eye(3), (6, 3, 3)).copy()
     z = np.zeros((1, 6))
-    FastRnea(eye, np.zeros((6, 3)), np.ones(6), np.zeros((6, 3)), eye, 1, np.ones(6), np.zeros((6, 3))
-             ).tangents(z, z, z, z[None], z[None], z[None])
+    fast = FastRnea(eye, np.zeros((6, 3)), np.ones(6), np.zeros((6, 3)), eye, 1, np.ones(6), np.zeros((6, 3)))
+    fast.tangents(z, z, z, z[None], z[None], z[None])
+    fast.axes_torques(np.zeros(6), np.ones(6), z, z, z)
