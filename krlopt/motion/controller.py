@@ -62,7 +62,10 @@ t_e / N instead, :mod:`krlopt.motion.trajectory`).
 Parameters are data (``[motion]`` of the robot description, read only by
 :func:`motion_parameters`). Speed: ruckig's per-axis profiles (a brake pre-profile and seven
 constant-jerk phases) are evaluated, and filtered, by compiled kernels over the whole grid
-(``benchmarks/bench_motion.py``: about 0.5-0.6 ms per two-segment run).
+(:mod:`.setpoint_kernels`); a superposed run (every variant but the replan blend) is ruckig plus
+two compiled passes, its blend starts, accelerations and path limits too, bit for bit the numpy
+path kept for the other structures (``_COMPILED = False`` runs everything through it;
+``benchmarks/bench_motion.py``: about 0.2 ms per two-segment run, 0.6 ms before).
 """
 
 from __future__ import annotations
@@ -78,9 +81,24 @@ from scipy.signal import lfilter
 
 from ..errors import RobotError
 from .base import PlanningError, PtpSegment, SampledMotion
+from .setpoint_kernels import (
+    CDIS,
+    CPTP,
+    CVEL,
+    _dh_positions_kernel,
+    _filtered_kernel,
+    _integrals_kernel,
+    _raw_kernel,
+    _switch,
+    segments_at,
+    superposed_samples,
+    superposed_sources,
+)
+from .setpoint_kernels import PIECES as _PIECES
+from .setpoint_kernels import SWITCH_POINTS as _SWITCH_POINTS
+from .trajectory import sample_times
 
-_PIECES = 9  # per ruckig plan and axis: 2 brake pieces + 7 constant-jerk phases
-_SWITCH_POINTS = 24  # samples of the second half of a motion searched for the blend start
+_MODES = {"cdis": CDIS, "cptp": CPTP, "cvel": CVEL}
 _FLOOR = 0.02  # least share of an axis' own limits in a replan (a short axis must still stop)
 
 
@@ -262,6 +280,9 @@ def percent_factors(par: MotionParameters, acc_percent, vel_percent=None) -> np.
       axis (``vel_acceleration_knee_percent``, ``vel_acceleration_exponent``; e = 2 keeps the
       acceleration distance constant; a knee of 0, or none: no VEL dependence).
     """
+    if all(a == 100.0 for a in acc_percent) and (vel_percent is None or par.vel_knee_percent is None
+                                                 or all(v == 100.0 for v in vel_percent)):
+        return np.ones((len(acc_percent), 6))  # 1 ** p and min(1, 100 / knee) ** e: exactly 1
     acc = np.asarray(acc_percent, dtype=float)[:, None] / 100.0
     out = acc if par.acc_percent_exponent is None else acc ** par.acc_percent_exponent[None, :]
     out = np.broadcast_to(out, (len(acc), 6))
@@ -327,76 +348,6 @@ def _with_rest(pieces, t_end: float, q_end):
     return out
 
 
-@njit(cache=True)
-def _piece(s, n, i, k, x):
-    """The index of the piece of axis i that holds time x, searched on from piece k (x sorted)."""
-    while k + 1 < n and s[i, k + 1] <= x:
-        k += 1
-    return k
-
-
-@njit(cache=True)
-def _at(s, j, p, v, a, cum, i, k, x):
-    """Integral, position, speed and acceleration of axis i at time x in its piece k."""
-    d = x - s[i, k]
-    jj, p0, v0, a0 = j[i, k], p[i, k], v[i, k], a[i, k]
-    return (cum[i, k] + d * (p0 + d * (v0 / 2 + d * (a0 / 6 + d * jj / 24))),
-            p0 + d * (v0 + d * (a0 / 2 + d * jj / 6)),
-            v0 + d * (a0 + d * jj / 2),
-            a0 + d * jj)
-
-
-@njit(cache=True)
-def _raw_kernel(s, j, p, v, a, cum, t, out):
-    """Setpoints at sorted times t (M,): out (4, M, 6) = position, speed, acceleration, integral."""
-    n = s.shape[1]
-    for i in range(6):
-        k = 0
-        for r in range(t.shape[0]):
-            k = _piece(s, n, i, k, t[r])
-            out[3, r, i], out[0, r, i], out[1, r, i], out[2, r, i] = _at(s, j, p, v, a, cum, i, k, t[r])
-
-
-@njit(cache=True)
-def _filtered_kernel(s, j, p, v, a, cum, t, filt, start, out):
-    """The moving average over ``filt`` [s] of the setpoints at sorted times t (M,).
-
-    q_f = (P(t) - P(t - T)) / T, q_f' = (q(t) - q(t - T)) / T, q_f'' = (q'(t) - q'(t - T)) / T
-    with P the integral of q from 0; before 0 the axes rest at ``start``. out (3, M, 6).
-    """
-    n = s.shape[1]
-    for i in range(6):
-        k1 = 0
-        k0 = 0
-        for r in range(t.shape[0]):
-            x = t[r]
-            k1 = _piece(s, n, i, k1, x)
-            big1, q1, w1, _ = _at(s, j, p, v, a, cum, i, k1, x)
-            y = x - filt
-            if y < 0.0:
-                big0, q0, w0 = start[i] * y, start[i], 0.0
-            else:
-                k0 = _piece(s, n, i, k0, y)
-                big0, q0, w0, _ = _at(s, j, p, v, a, cum, i, k0, y)
-            out[0, r, i] = (big1 - big0) / filt
-            out[1, r, i] = (q1 - q0) / filt
-            out[2, r, i] = (w1 - w0) / filt
-
-
-@njit(cache=True)
-def _integrals_kernel(s, j, p, v, a, cum):
-    """cum[i, k]: the integral of axis i's position from 0 to the start of its piece k (the
-    pieces' exact integrals summed in order; pow as numpy's power computes it)."""
-    for i in range(s.shape[0]):
-        total = 0.0
-        cum[i, 0] = 0.0
-        for k in range(s.shape[1] - 1):
-            d = s[i, k + 1] - s[i, k]
-            total += (p[i, k] * d + v[i, k] * (d * d) / 2 + a[i, k] * d ** 3.0 / 6
-                      + j[i, k] * d ** 4.0 / 24)
-            cum[i, k + 1] = total
-
-
 class _Setpoint:
     """Piecewise constant-jerk setpoints of six axes; the last piece (rest) runs forever.
 
@@ -449,7 +400,7 @@ def _sum(sources, start, evaluate):
     return q, qd, qdd
 
 
-def _iir(sources, start, target, t_end: float, kind: str, length: float, tol: float, step: float,
+def _iir(setpoints, start, target, t_end: float, kind: str, length: float, tol: float, step: float,
          lag_s: float = 0.0):
     """A first- or second-order (two equal first-order stages) low-pass of the setpoints.
 
@@ -458,6 +409,7 @@ def _iir(sources, start, target, t_end: float, kind: str, length: float, tol: fl
     (first-order hold of the input); standstill is where every axis stays within ``tol`` deg of
     the last target (the crossing interpolated), the duration's end. ``"moving_average_lag"``: the
     exact moving average over ``length``, then one first-order stage of time constant ``lag_s``.
+    ``setpoints(t, T)``: the summed setpoints at times t, moving-averaged over T > 0 (0: raw).
     """
     stages = 2 if kind == "second_order" else 1
     ma = length if kind == "moving_average_lag" else 0.0
@@ -465,8 +417,7 @@ def _iir(sources, start, target, t_end: float, kind: str, length: float, tol: fl
     tail = ma + tau * (np.log(max(float(np.abs(target - start).max()), tol) / tol) + 4.0 * stages)
     n = int(np.ceil((t_end + tail) / step)) + 1
     tf = step * np.arange(n)
-    q, qd, qdd = _sum(sources, start, (lambda sp, q0: sp.filtered(tf, ma, q0)) if ma > 0.0
-                      else (lambda sp, q0: sp.at(tf)))
+    q, qd, qdd = setpoints(tf, ma)
     alpha = np.exp(-step / tau)
     b, a = np.array([(1 - alpha) / 2, (1 - alpha) / 2]), np.array([1.0, -alpha])
     x = np.stack((q - start, qd, qdd))  # (3, n, 6), rest (0) before the start
@@ -549,12 +500,30 @@ def _path_limits_kernel(dist, moving, amax, vmax, jerk, rows):
 def _path_accelerations(points, acc) -> tuple:
     """Per segment from rest, the path accelerations (speeding up, braking) of its synchronous
     PTP as :meth:`_Planner.plan` computes them: all a superposed run reads of ``acc``."""
-    out = []
-    for n in range(len(points) - 1):
-        dist = np.abs(points[n + 1] - points[n])
-        moving = dist > 1e-12
-        out.append(tuple(_path_limits(dist, moving, acc[n])) if moving.any() else (0.0, 0.0))
-    return tuple(out)
+    out = np.empty((len(points) - 1, 5))
+    _ptp_limits_kernel(np.ascontiguousarray(points, dtype=float), np.ascontiguousarray(acc, dtype=float),
+                       _NO_CAP, np.full(len(out), 100.0), _NO_CAP, out)
+    return tuple((a, b) if moving else (0.0, 0.0) for moving, a, b, _, _ in out.tolist())
+
+
+@njit(cache=True)
+def _ptp_limits_kernel(points, amax, speed, vel_percent, jerk, out):
+    """:func:`_path_limits` of every segment between points (S + 1, 6) from rest, with
+    ``amax`` (S, 6, 2) and the axes' speeds ``speed`` (6,) x VEL % (S,) / 100: out (S, 5) =
+    whether an axis moves, then the path's speeding up, braking, speed and jerk limits (the same
+    quotients and minima)."""
+    for n in range(out.shape[0]):
+        out[n, 0] = 0.0
+        out[n, 1:] = np.inf
+        share = vel_percent[n] / 100.0
+        for i in range(6):
+            d = np.abs(points[n + 1, i] - points[n, i])
+            if d > 1e-12:
+                out[n, 0] = 1.0
+                out[n, 1] = min(out[n, 1], amax[n, i, 0] / d)
+                out[n, 2] = min(out[n, 2], amax[n, i, 1] / d)
+                out[n, 3] = min(out[n, 3], speed[i] * share / d)
+                out[n, 4] = min(out[n, 4], jerk[i] / d)
 
 
 def _run_key(model, desc, par, points, segments, acc, tool, step, next_motion) -> tuple:
@@ -650,22 +619,14 @@ class _Planner:
         """
         q0, v0, a0 = state
         if not (np.any(v0) or np.any(a0)):
-            dist = np.abs(target - q0)
-            moving = dist > 1e-12
-            if not moving.any():
+            path, dur = self.path(q0, target, vmax, amax, n)
+            if path is None:
                 z = np.zeros((6, _PIECES))
                 return (z, z.copy(), np.repeat(q0[:, None], _PIECES, 1), z.copy(), z.copy()), 0.0
-            speed_up, brake, speed, jerk = _path_limits(dist, moving, amax, vmax, self.jerk)
-            inp = self.inp1
-            inp.max_velocity = [speed]
-            inp.max_jerk = [jerk]
-            inp.max_acceleration, inp.min_acceleration = [speed_up], [-brake]  # s runs 0 -> 1
-            self._check(self.gen1, self.inp1, self.traj1, n)
-            path = _path_pieces(self.traj1.profiles[0][0])
             d = (target - q0)[:, None]
             pieces = (np.repeat(path[:1], 6, 0), d * path[1:2], q0[:, None] + d * path[2:3],
                       d * path[3:4], d * path[4:5])
-            return pieces, float(self.traj1.duration)
+            return pieces, dur
         inp = self.inp6
         inp.current_position, inp.current_velocity, inp.current_acceleration = q0, v0, a0
         inp.target_position = target
@@ -673,6 +634,24 @@ class _Planner:
             else (vmax, amax.min(axis=-1), self.jerk)
         self._check(self.gen6, inp, self.traj6, n)
         return _plan_arrays(self.traj6), float(self.traj6.duration)
+
+    def path(self, q0, target, vmax, amax, n: int):
+        """The synchronous PTP from rest at ``q0`` to ``target``: its path parameter's pieces
+        (5, 9) (:func:`_path_pieces`) and duration [s]; (None, 0.0) when no axis moves."""
+        dist = np.abs(target - q0)
+        moving = dist > 1e-12
+        if not moving.any():
+            return None, 0.0
+        return self.path_of(*_path_limits(dist, moving, amax, vmax, self.jerk), n)
+
+    def path_of(self, speed_up: float, brake: float, speed: float, jerk: float, n: int):
+        """:meth:`path` from the path's limits."""
+        inp = self.inp1
+        inp.max_velocity = [speed]
+        inp.max_jerk = [jerk]
+        inp.max_acceleration, inp.min_acceleration = [speed_up], [-brake]  # s runs 0 -> 1
+        self._check(self.gen1, self.inp1, self.traj1, n)
+        return _path_pieces(self.traj1.profiles[0][0]), float(self.traj1.duration)
 
     def synchronous_limits(self, q0, target, vmax, amax):
         """Per-axis limits of the synchronous PTP q0 -> target: the path limits x distance.
@@ -732,9 +711,17 @@ class ControllerMotion:
         if par.acceleration == "planning" or model is None:
             table = par.fallback_acc_deg_s2 * (par.acc_torque_share / 0.5 if model is not None else 1.0)
             return share * np.broadcast_to(table[None, :, None], (len(points_deg) - 1, 6, 2))
-        hold, diag = _point_dynamics(dyn, np.asarray(points_deg, dtype=float))
+        points_deg = np.asarray(points_deg, dtype=float)
+        hold, diag = _point_dynamics(dyn, points_deg)
         if par.acceleration == "torque_rotor":  # the motor's rotor seen at the output: J / i^2
             diag = diag + par.rotor_inertia_kgm2[None, :] / par.gear_ratio[None, :] ** 2
+        if _COMPILED:
+            out = np.empty((len(points_deg) - 1, 6, 2))
+            cap = par.acceleration_cap_deg_s2
+            _torque_accelerations(np.ascontiguousarray(share[:, :, 0]), hold, diag, par.acc_torque_share,
+                                  par.torque_nm, _NO_CAP if cap is None else cap, cap is not None,
+                                  par.acceleration == "torque_directional", points_deg, out)
+            return out
         top = par.acc_torque_share * par.torque_nm[None, :]
 
         def allowed(avail, inertia):
@@ -771,6 +758,7 @@ class ControllerMotion:
             if len(memo) >= _MEMO_KEPT:
                 memo.pop(next(iter(memo)))
             memo[key] = hit
+            return hit  # its info holds this variant's accelerations
         own = acc.max(axis=-1)
         if np.array_equal(own, hit.info["acceleration_deg_s2"]):
             return hit
@@ -789,17 +777,41 @@ class ControllerMotion:
         return desc, par, start, targets, points, acc
 
     def _sampled(self, dyn, desc, par, start, targets, points, acc, segments, tool, step) -> SampledMotion:
-        from .trajectory import sample_times
+        kind, filt = par.setpoint_filter, par.setpoint_filter_s
+        if kind == "moving_average_lag" and par.setpoint_filter_lag_s == 0.0:
+            kind = "moving_average"  # no lag: the pure average
+        raw = kind == "none" or (filt == 0.0 and kind != "moving_average_lag")
+        if _compiled_run(desc, par, segments):
+            t0, duration, t, q, qd, qdd, switches, plan_s, begins, next_start = self._superposed_compiled(
+                desc, par, points, segments, acc, tool, step, kind, raw)
+        else:
+            t0, duration, t, q, qd, qdd, switches, plan_s, begins, next_start = self._sampled_numpy(
+                dyn, desc, par, start, targets, points, acc, segments, tool, step, kind, raw)
+        # a segment commands from its start on: the switch time of a blend, the end of the
+        # previous plan after an exact stop
+        seg_index, limit = np.empty(len(t), dtype=np.int64), np.empty((len(t), 6))
+        segments_at(t, np.array(begins, dtype=float), np.array([float(s.vel_percent) for s in segments]),
+                    par.speed_deg_s, seg_index, limit)
+        return SampledMotion(
+            model=self.name, t=t, q=q, qd=qd, qdd=qdd, duration_s=float(duration),
+            step_s=float(step), energy_dt_s=float(step), segment=seg_index, speed_limit_deg_s=limit,
+            info={"switch_s": switches, "plan_s": plan_s, "planned_end_s": t0,
+                  "setpoint_filter_s": filt, "setpoint_filter": kind, "blend": par.blend,
+                  "acceleration_deg_s2": acc.max(axis=-1),  # (S, 6): the larger of speeding up, braking
+                  # a blended last segment: when the next motion starts (krlopt.motion.timing)
+                  "next_start_s": next_start, "next_known": segments[-1].blend_into is not None},
+        )
 
+    def _sampled_numpy(self, dyn, desc, par, start, targets, points, acc, segments, tool, step, kind, raw):
+        """The blend model's sources (numpy and ruckig) sampled through the setpoint filter:
+        the planned end, duration, t, q, qd, qdd, switch times, plans, begins, next motion's start."""
         join = {"superpose": self._superposed, "replan": self._replanned, "quintic": self._quintic}[par.blend]
         sources, t0, switches, plan_s, begins, end_switch = join(desc, points, segments, acc, par, tool, step)
         next_start = None if end_switch is None else \
             self._next_start(dyn, sources, begins[-1], begins[-1] + end_switch, plan_s[-1], targets[-1],
                              segments[-1], par)
-        kind, filt = par.setpoint_filter, par.setpoint_filter_s
-        if kind == "moving_average_lag" and par.setpoint_filter_lag_s == 0.0:
-            kind = "moving_average"  # no lag: the pure average
-        if kind == "none" or (filt == 0.0 and kind != "moving_average_lag"):
+        filt = par.setpoint_filter_s
+        if raw:
             duration = t0
             t = sample_times(duration, step)
             q, qd, qdd = _sum(sources, start, lambda sp, q0: sp.at(t))
@@ -808,24 +820,57 @@ class ControllerMotion:
             t = sample_times(duration, step)
             q, qd, qdd = _sum(sources, start, lambda sp, q0: sp.filtered(t, filt, q0))
         else:
-            t, q, qd, qdd = _iir(sources, start, targets[-1], t0, kind, filt,
+            t, q, qd, qdd = _iir(lambda tf, ma: _sum(sources, start, (lambda sp, q0: sp.filtered(tf, ma, q0))
+                                                      if ma > 0.0 else (lambda sp, q0: sp.at(tf))),
+                                 start, targets[-1], t0, kind, filt,
                                  par.standstill_tolerance_deg, step, par.setpoint_filter_lag_s)
             duration = float(t[-1])
-        # a segment commands from its start on: the switch time of a blend, the end of the
-        # previous plan after an exact stop
-        bounds = np.array(begins[1:] + [np.inf])
-        seg_index = np.minimum(np.searchsorted(bounds, t, side="right"), len(segments) - 1)
-        vel = np.array([s.vel_percent for s in segments]) / 100.0
-        return SampledMotion(
-            model=self.name, t=t, q=q, qd=qd, qdd=qdd, duration_s=float(duration),
-            step_s=float(step), energy_dt_s=float(step), segment=seg_index,
-            speed_limit_deg_s=par.speed_deg_s[None, :] * vel[seg_index][:, None],
-            info={"switch_s": switches, "plan_s": plan_s, "planned_end_s": t0,
-                  "setpoint_filter_s": filt, "setpoint_filter": kind, "blend": par.blend,
-                  "acceleration_deg_s2": acc.max(axis=-1),  # (S, 6): the larger of speeding up, braking
-                  # a blended last segment: when the next motion starts (krlopt.motion.timing)
-                  "next_start_s": next_start, "next_known": segments[-1].blend_into is not None},
-        )
+        return t0, duration, t, q, qd, qdd, switches, plan_s, begins, next_start
+
+    def _superposed_compiled(self, desc, par, points, segments, acc, tool, step, kind, raw):
+        """:meth:`_superposed` (no speed-limited delay) and its sampling through the setpoint
+        filter (``kind``; ``raw``: none) in two compiled passes, the IIR filters' recursion apart:
+        the same figures, bit for bit. Returns what :meth:`_sampled_numpy` returns."""
+        n_seg = len(segments)
+        planner = _planner_of(par.jerk_deg_s3)
+        segs = np.array([(_MODES.get(s.approx.mode, -1), s.approx.value, s.approx.blends, s.vel_percent)
+                         for s in segments], dtype=float)
+        limits = np.empty((n_seg, 5))
+        _ptp_limits_kernel(points, acc, par.speed_deg_s, segs[:, 3], planner.jerk, limits)
+        paths = np.zeros((n_seg, 5, _PIECES))
+        durs = np.zeros(n_seg)
+        for n, (moving, speed_up, brake, speed, jerk) in enumerate(limits.tolist()):
+            if moving:
+                paths[n], durs[n] = planner.path_of(speed_up, brake, speed, jerk, n)
+        cdis = any(s.approx.blends and s.approx.mode == "cdis" for s in segments)
+        chain, end = _chain_of(desc, tool) if cdis else _NO_CHAIN
+        src = np.empty((6, n_seg, 6, _PIECES + 2))
+        meta = np.empty(2 * n_seg + 2)
+        superposed_sources(paths, durs, limits[:, 0] != 0.0, points, segs, float(par.blend_not_before),
+                           float(step), par.speed_deg_s, par.apo_dis_ptp_deg, chain, end, src, meta)
+        t_end = float(meta[2 * n_seg])
+
+        def setpoints(times, filt):
+            out = np.empty((3, len(times), 6))
+            superposed_samples(src, points, np.ascontiguousarray(times, dtype=float), float(filt), out)
+            return out[0], out[1], out[2]
+
+        filt = par.setpoint_filter_s
+        if raw or kind == "moving_average":
+            duration = t_end if raw else t_end + filt
+            t = sample_times(duration, step)
+            q, qd, qdd = setpoints(t, 0.0 if raw else filt)
+        else:
+            t, q, qd, qdd = _iir(setpoints, points[0], points[-1], t_end, kind, filt,
+                                 par.standstill_tolerance_deg, step, par.setpoint_filter_lag_s)
+            duration = float(t[-1])
+        meta = meta.tolist()
+        switches = [None if x != x else x for x in meta[:n_seg]]  # NaN: none
+        begins = meta[n_seg:2 * n_seg]
+        end_switch = meta[2 * n_seg + 1]
+        next_start = None if end_switch != end_switch else begins[-1] + end_switch
+        plan_s = durs.tolist()
+        return t_end, duration, t, q, qd, qdd, switches, plan_s, begins, next_start
 
     def _next_key(self, dyn, par, segments) -> tuple | None:
         """What :meth:`_next_start` reads besides the run itself: the motion a blended end runs
@@ -855,7 +900,7 @@ class ControllerMotion:
         acc = self.accelerations(dyn, np.vstack((target, goal)), [nxt.acc_percent], par, [nxt.vel_percent])
         vmax = par.speed_deg_s * (nxt.vel_percent / 100.0)
         zero = np.zeros(6)
-        pieces, plan = _Planner(par.jerk_deg_s3).plan((np.asarray(target, float), zero, zero), goal, vmax,
+        pieces, plan = _planner_of(par.jerk_deg_s3).plan((np.asarray(target, float), zero, zero), goal, vmax,
                                                       acc[0], 0)
         after = _Setpoint(_with_rest(pieces, plan, goal))
         return switch + _speed_delay((sources[-1][0], begin + dur, seg.vel_percent), after, plan, switch,
@@ -864,7 +909,7 @@ class ControllerMotion:
     def _replanned(self, desc, points, segments, acc, par, tool, step):
         """Blend = ruckig's replan from the moving state at the switch: ONE joined setpoint."""
         targets = points[1:]
-        planner = _Planner(par.jerk_deg_s3)
+        planner = _planner_of(par.jerk_deg_s3)
         sync = None
         zero = np.zeros(6)
         parts = []
@@ -908,14 +953,14 @@ class ControllerMotion:
         """Blend = a quintic per axis from the switch to the first motion's end (krlopt.motion.polyblend)."""
         from .polyblend import quintic_blended
 
-        return quintic_blended(self, _Planner(par.jerk_deg_s3), _Setpoint, desc, points, segments, acc, par,
-                               tool, step)
+        return quintic_blended(self, _planner_of(par.jerk_deg_s3), _Setpoint, desc, points, segments, acc,
+                               par, tool, step)
 
     def _superposed(self, desc, points, segments, acc, par, tool, step):
         """Blend = superposition: every PTP is its own synchronous rest-to-rest profile, the next
         one starting at the switch time; the setpoint is the sum of their displacements."""
         targets = points[1:]
-        planner = _Planner(par.jerk_deg_s3)
+        planner = _planner_of(par.jerk_deg_s3)
         zero = np.zeros(6)
         sources = []
         t0, end = 0.0, 0.0
@@ -948,9 +993,15 @@ class ControllerMotion:
         return sources, max(end, t0), switches, plan_s, begins, end_switch
 
     def _switch_time(self, desc, plan, dur, target, seg, par, tool, step) -> float:
-        """Local time in the plan (a :class:`_Setpoint`, ``dur`` long) at which the blend starts."""
+        """Local time in the plan (a :class:`_Setpoint`, ``dur`` long) at which the blend starts
+        (compiled: :func:`.setpoint_kernels._switch`, the same figures)."""
         earliest = par.blend_not_before * dur
         mode, value = seg.approx.mode, float(seg.approx.value)
+        if _COMPILED and mode in _MODES and (mode != "cdis" or desc.has_dh):
+            chain, end = _chain_of(desc, tool) if mode == "cdis" else _NO_CHAIN
+            return float(_switch(*plan.arrays, float(dur), np.ascontiguousarray(target, dtype=float),
+                                 float(par.blend_not_before), float(step), _MODES[mode], value,
+                                 float(seg.vel_percent), par.speed_deg_s, par.apo_dis_ptp_deg, chain, end))
         # the crossing is found on at most _SWITCH_POINTS samples and interpolated linearly:
         # the distances are smooth, and the forward kinematics' cost is per call and sample
         points = min(max(int(np.ceil((dur - earliest) / step)), 1), _SWITCH_POINTS) + 1
@@ -1009,33 +1060,109 @@ def _tcp_positions(desc, axes_deg, tool) -> np.ndarray:
     return out
 
 
+_COMPILED = True  # False: every run through the numpy path (the tests compare the two)
+_NO_CAP = np.full(6, np.inf)
+
+
 @njit(cache=True)
-def _dh_positions_kernel(theta, d_mm, a_mm, ca, sa, end, out):
-    """out[k] = (A_1(theta_k1) ... A_6(theta_k6) end)[:3, 3], A_i the DH link transforms."""
-    m = np.empty((3, 4))
-    nxt = np.empty((3, 4))
-    link = np.zeros((4, 4))
-    link[3, 3] = 1.0
-    for k in range(theta.shape[0]):
-        m[:, :] = 0.0
-        m[0, 0] = m[1, 1] = m[2, 2] = 1.0
+def _npmax(x, y):
+    """np.maximum of two floats (NaN propagates)."""
+    if x != x or y != y:
+        return np.nan
+    return x if x >= y else y
+
+
+@njit(cache=True)
+def _npmin(x, y):
+    """np.minimum of two floats (NaN propagates)."""
+    if x != x or y != y:
+        return np.nan
+    return x if x <= y else y
+
+
+@njit(cache=True)
+def _allowed(avail, top, inertia, cap, capped):
+    a = _npmax(avail, 0.1 * top) / inertia * (180.0 / np.pi)
+    return _npmin(a, cap) if capped else a
+
+
+@njit(cache=True)
+def _torque_accelerations(share, hold, diag, k, torque, cap, capped, directional, points, out):
+    """:meth:`ControllerMotion.accelerations` of the torque models in one compiled pass (the
+    same operations as its numpy form, in the same order): out (S, 6, 2)."""
+    for n in range(out.shape[0]):
         for i in range(6):
-            ct, st = np.cos(theta[k, i]), np.sin(theta[k, i])
-            link[0, 0], link[0, 1], link[0, 2], link[0, 3] = ct, -st * ca[i], st * sa[i], a_mm[i] * ct
-            link[1, 0], link[1, 1], link[1, 2], link[1, 3] = st, ct * ca[i], -ct * sa[i], a_mm[i] * st
-            link[2, 1], link[2, 2], link[2, 3] = sa[i], ca[i], d_mm[i]
-            for r in range(3):
-                for c in range(4):
-                    acc = 0.0
-                    for j in range(4):
-                        acc += m[r, j] * link[j, c]
-                    nxt[r, c] = acc
-            m[:, :] = nxt
-        for r in range(3):
-            acc = 0.0
-            for j in range(4):
-                acc += m[r, j] * end[j, 3]
-            out[k, r] = acc
+            top = k * torque[i]
+            if directional:
+                x = points[n + 1, i] - points[n, i]
+                d = x if x != x else (1.0 if x > 0 else (-1.0 if x < 0 else 0.0))
+                up = _allowed(top - d * hold[n, i], top, diag[n, i], cap[i], capped)
+                brake = _allowed(top + d * hold[n + 1, i], top, diag[n + 1, i], cap[i], capped)
+            else:
+                a0 = _allowed(top - np.abs(hold[n, i]), top, diag[n, i], cap[i], capped)
+                a1 = _allowed(top - np.abs(hold[n + 1, i]), top, diag[n + 1, i], cap[i], capped)
+                up = brake = _npmin(a0, a1)
+            out[n, i, 0] = share[n, i] * up
+            out[n, i, 1] = share[n, i] * brake
+_PLANNERS: dict[bytes, _Planner] = {}  # $AXIS_JERK -> its planner (ruckig's calculate keeps no state)
+_NO_CHAIN = (np.zeros((7, 6)), np.eye(4))
+
+
+def _compiled_run(desc, par, segments) -> bool:
+    """Whether a run goes through :meth:`ControllerMotion._superposed_compiled`: a superposed
+    blend without speed-limited delay, known approximation modes and, for a C_DIS blend, a DH
+    table (the compiled TCP distance)."""
+    if not (_COMPILED and par.blend == "superpose" and not par.blend_within_speed_limits):
+        return False
+    modes = [s.approx.mode for s in segments if s.approx.blends]
+    return all(m in _MODES for m in modes) and (desc.has_dh or "cdis" not in modes)
+
+
+def _planner_of(jerk) -> _Planner:
+    jerk = np.asarray(jerk, dtype=float)
+    key = jerk.tobytes()
+    planner = _PLANNERS.get(key)
+    if planner is None:
+        if len(_PLANNERS) >= _PARAMS_KEPT:
+            _PLANNERS.pop(next(iter(_PLANNERS)))
+        planner = _PLANNERS[key] = _Planner(jerk)
+    return planner
+
+
+def _chain_of(desc, tool):
+    """The compiled C_DIS distance's constants (:func:`.setpoint_kernels.superposed_sources`):
+    the DH angles' sign, offset and theta offset, the chain's d, a [mm], cos and sin alpha (7, 6),
+    and the flange (with ``tool``) in DH frame 6;
+    kept for the last tool (a frame, not an array) of each description."""
+    if tool is None:
+        which = None
+    elif hasattr(tool, "x"):  # a KUKA frame, by value (it may change in place)
+        which = (tool.x, tool.y, tool.z, tool.a, tool.b, tool.c)
+    else:  # a matrix
+        return _chain_constants(desc, tool)
+    hit = _TOOL_CHAINS.get(id(desc))
+    if hit is not None and hit[0] is desc and hit[1] == which:
+        return hit[2]
+    if len(_TOOL_CHAINS) >= _PARAMS_KEPT:
+        _TOOL_CHAINS.pop(next(iter(_TOOL_CHAINS)))
+    chain = _chain_constants(desc, tool)
+    _TOOL_CHAINS[id(desc)] = (desc, which, chain)
+    return chain
+
+
+_TOOL_CHAINS: dict[int, tuple] = {}  # id(desc) -> (desc, the tool's frame, _chain_constants(desc, tool))
+
+
+def _chain_constants(desc, tool):
+    from ..robot.frames import as_matrix
+
+    d_mm, a_mm, ca, sa, flange = _remembered(_CHAINS, desc, _dh_constants)
+    end = flange if tool is None else np.ascontiguousarray(flange @ as_matrix(tool), dtype=float)
+    sign = desc.sign if desc.dh_sign is None else desc.dh_sign
+    offset = desc.offset_deg if desc.dh_offset_deg is None else desc.dh_offset_deg
+    chain = np.array([np.broadcast_to(np.asarray(x, dtype=float), (6,))
+                      for x in (sign, offset, desc.theta_offset_deg, d_mm, a_mm, ca, sa)])
+    return chain, end
 
 
 _DELAY_STEP_S = 0.001  # the grid on which a speed-limited blend's delay is searched
