@@ -15,6 +15,7 @@ from typing import Protocol
 import numpy as np
 
 from ..motion.base import SampledMotion
+from . import margin_kernels as _kernels
 
 
 @dataclass
@@ -139,7 +140,11 @@ class TimeBudget:
             yield nxt, self.max_next_start_s, " until the next motion starts"
 
     def margin(self, ev):
-        return np.array([min(1.0 - (d - TIME_ROUNDING_S) / top for d, top, _ in self._bounds(ev))])
+        return np.array([self.worst(ev)])
+
+    def worst(self, ev) -> float:
+        """The smallest of :meth:`margin` (what :func:`worst_margins` takes)."""
+        return min(1.0 - (d - TIME_ROUNDING_S) / top for d, top, _ in self._bounds(ev))
 
     def breach(self, ev):
         for d, top, what in self._bounds(ev):
@@ -214,6 +219,59 @@ def first_breach(ev: MotionEvaluation, limits) -> str | None:
     return None
 
 
+_NONE = np.zeros(6)
+_LIMIT_ARRAYS = ("lower_deg", "upper_deg", "limit_deg_s2", "limit_nm")
+
+
+def _evaluation_shape(ev: MotionEvaluation):
+    """(N, axes) when every array the compiled pass reads is a float array of that shape, else None."""
+    m = ev.motion
+    shape = getattr(m.q, "shape", ())
+    if len(shape) != 2 or not all(isinstance(a, np.ndarray) and a.dtype == np.float64 and a.shape == shape
+                                  for a in (m.q, m.qd, m.qdd, ev.tau, m.speed_limit_deg_s)):
+        return None
+    return shape
+
+
+def _fits(limit, n_axes: int) -> bool:
+    """Whether ``limit``'s own arrays are float (axes,) ones (anything else: its numpy margin)."""
+    return all(isinstance(a, np.ndarray) and a.dtype == np.float64 and a.shape == (n_axes,)
+               for a in (getattr(limit, f, None) for f in _LIMIT_ARRAYS)
+               if a is not None)
+
+
+_SLOTS = {AxisRangeLimit: _kernels.AXIS_RANGE, SpeedLimit: _kernels.SPEED,
+          AccelerationLimit: _kernels.ACCELERATION, TorqueLimit: _kernels.TORQUE}
+
+
 def worst_margins(ev: MotionEvaluation, limits) -> np.ndarray:
-    """The smallest margin of each limit (L,): what a derivative-free solver keeps >= 0."""
-    return np.array([float(np.min(limit.margin(ev))) for limit in limits])
+    """The smallest margin of each limit (L,): what a derivative-free solver keeps >= 0.
+
+    The robot's own limits (one of each kind) in one compiled pass
+    (:func:`.margin_kernels.standard_minima`, the same floats as ``np.min`` of their
+    ``margin``), a limit with ``worst`` through it, any other as ``np.min`` of its margins."""
+    out = np.empty(len(limits))
+    flags = np.zeros(4, dtype=np.int8)
+    where = {}
+    lower = upper = acc = torque = _NONE
+    shape = _evaluation_shape(ev)
+    for j, limit in enumerate(limits):
+        slot = _SLOTS.get(type(limit)) if shape is not None else None
+        if slot is not None and not flags[slot] and _fits(limit, shape[1]):
+            flags[slot], where[j] = 1, slot
+            if slot == _kernels.AXIS_RANGE:
+                lower, upper = limit.lower_deg, limit.upper_deg
+            elif slot == _kernels.ACCELERATION:
+                acc = limit.limit_deg_s2
+            elif slot == _kernels.TORQUE:
+                torque = limit.limit_nm
+            continue
+        worst = getattr(limit, "worst", None)
+        out[j] = worst(ev) if worst is not None else float(np.min(limit.margin(ev)))
+    if where:
+        m = ev.motion
+        minima = _kernels.standard_minima(m.q, m.qd, m.qdd, ev.tau, m.speed_limit_deg_s, lower, upper, acc,
+                                          torque, 1.0 + ROUNDING, flags)
+        for j, slot in where.items():
+            out[j] = minima[slot]
+    return out
