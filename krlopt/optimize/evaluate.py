@@ -59,15 +59,27 @@ def run_and_evaluate_shared(dyn, model, start_deg, segments, memo: dict, tool=No
     if fast is None:
         return evaluate(dyn, motion, tool)
     rigid = memo.setdefault("rigid", {})
-    desc = dyn.desc
-    key = (id(motion), id(fast), desc.sign.tobytes(), np.asarray(desc.offset_deg, float).tobytes())
+    arm, axes = _rigid_arm(dyn, memo)
+    key = (id(motion), id(fast)) + axes
     hit = rigid.get(key)
     qd = motion.qd * DEG
     if hit is None or hit[0] is not motion:
-        arm = dyn if dyn.friction is None else dyn.with_friction(None)
         tau = np.asarray(arm.torques(motion.q * DEG, qd, motion.qdd * DEG), dtype=float)
         if len(rigid) >= 32:
             rigid.pop(next(iter(rigid)))
         hit = rigid[key] = (motion, tau)  # the motion kept alive: its id stays unique
     tau = hit[1] if dyn.friction is None else hit[1] + dyn.friction.torque(qd)
     return MotionEvaluation(motion=motion, tau=tau, power=tau * qd, tool=tool, dyn=dyn)
+
+
+def _rigid_arm(dyn, memo: dict):
+    """``dyn`` without its friction and the bytes of its axis mapping (sign, offset: what the
+    rigid torques of a motion depend on besides the arm), once per dynamics object and move
+    (``memo["arms"]``, the dynamics kept alive: its id stays unique)."""
+    arms = memo.setdefault("arms", {})
+    hit = arms.get(id(dyn))
+    if hit is None or hit[0] is not dyn:
+        desc = dyn.desc
+        arm = dyn if dyn.friction is None else dyn.with_friction(None)
+        hit = arms[id(dyn)] = (dyn, arm, (desc.sign.tobytes(), np.asarray(desc.offset_deg, float).tobytes()))
+    return hit[1], hit[2]

@@ -244,34 +244,56 @@ _SLOTS = {AxisRangeLimit: _kernels.AXIS_RANGE, SpeedLimit: _kernels.SPEED,
           AccelerationLimit: _kernels.ACCELERATION, TorqueLimit: _kernels.TORQUE}
 
 
+_PLANS: dict = {}  # (ids of a limits list, axes) -> its plan (the limits kept alive: their ids stay unique)
+
+
+def _plan(limits, n_axes: int):
+    """Which limits the compiled pass takes: (the limits, flags (4,), {index: slot}, the
+    kernel's limit arrays, the indices of the others); built once per list of limits."""
+    key = (tuple(map(id, limits)), n_axes)
+    plan = _PLANS.get(key)
+    if plan is not None:
+        return plan
+    flags = np.zeros(4, dtype=np.int8)
+    where, others = {}, []
+    arrays = dict.fromkeys(("lower", "upper", "acc", "torque"), _NONE)
+    for j, limit in enumerate(limits):
+        slot = _SLOTS.get(type(limit)) if n_axes else None
+        if slot is None or flags[slot] or not _fits(limit, n_axes):
+            others.append(j)
+            continue
+        flags[slot], where[j] = 1, slot
+        if slot == _kernels.AXIS_RANGE:
+            arrays["lower"], arrays["upper"] = limit.lower_deg, limit.upper_deg
+        elif slot == _kernels.ACCELERATION:
+            arrays["acc"] = limit.limit_deg_s2
+        elif slot == _kernels.TORQUE:
+            arrays["torque"] = limit.limit_nm
+    if len(_PLANS) >= 64:
+        _PLANS.pop(next(iter(_PLANS)))
+    plan = _PLANS[key] = (tuple(limits), flags, where, arrays, others)
+    return plan
+
+
 def worst_margins(ev: MotionEvaluation, limits) -> np.ndarray:
     """The smallest margin of each limit (L,): what a derivative-free solver keeps >= 0.
 
     The robot's own limits (one of each kind) in one compiled pass
     (:func:`.margin_kernels.standard_minima`, the same floats as ``np.min`` of their
     ``margin``), a limit with ``worst`` through it, any other as ``np.min`` of its margins."""
-    out = np.empty(len(limits))
-    flags = np.zeros(4, dtype=np.int8)
-    where = {}
-    lower = upper = acc = torque = _NONE
+    limits = limits if isinstance(limits, list | tuple) else list(limits)
     shape = _evaluation_shape(ev)
-    for j, limit in enumerate(limits):
-        slot = _SLOTS.get(type(limit)) if shape is not None else None
-        if slot is not None and not flags[slot] and _fits(limit, shape[1]):
-            flags[slot], where[j] = 1, slot
-            if slot == _kernels.AXIS_RANGE:
-                lower, upper = limit.lower_deg, limit.upper_deg
-            elif slot == _kernels.ACCELERATION:
-                acc = limit.limit_deg_s2
-            elif slot == _kernels.TORQUE:
-                torque = limit.limit_nm
-            continue
+    kept, flags, where, arrays, others = _plan(limits, 0 if shape is None else shape[1])
+    out = np.empty(len(kept))
+    for j in others:
+        limit = kept[j]
         worst = getattr(limit, "worst", None)
         out[j] = worst(ev) if worst is not None else float(np.min(limit.margin(ev)))
     if where:
         m = ev.motion
-        minima = _kernels.standard_minima(m.q, m.qd, m.qdd, ev.tau, m.speed_limit_deg_s, lower, upper, acc,
-                                          torque, 1.0 + ROUNDING, flags)
+        minima = _kernels.standard_minima(m.q, m.qd, m.qdd, ev.tau, m.speed_limit_deg_s, arrays["lower"],
+                                          arrays["upper"], arrays["acc"], arrays["torque"], 1.0 + ROUNDING,
+                                          flags)
         for j, slot in where.items():
             out[j] = minima[slot]
     return out

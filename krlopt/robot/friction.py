@@ -16,6 +16,7 @@ depends on qd only; its derivative d tau_f / d qd is :meth:`Friction.slope`.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -39,10 +40,17 @@ class Friction:
         """Friction torques (N, 6) [Nm] at axis speeds qd (N, 6) [rad/s] (real or complex)."""
         qd = np.asarray(qd)
         s = np.tanh(qd / self.sign_speed_rad_s)
-        if qd.dtype == np.float64 and not self.static_nm.any():  # F_s exp(..) = 0 exactly: not computed
-            return self.coulomb_nm * s + self.viscous_nms * qd
+        if qd.dtype == np.float64 and not self._static:  # F_s exp(..) = 0 exactly: not computed
+            s *= self.coulomb_nm  # in place: the same products and sum as F_c s + F_v qd
+            s += self.viscous_nms * qd
+            return s
         return (self.coulomb_nm + self.static_nm * np.exp(-(qd / self.stribeck_rad_s) ** 2)) * s \
             + self.viscous_nms * qd
+
+    @cached_property
+    def _static(self) -> bool:
+        """Whether any axis has a static excess (F_s > 0)."""
+        return bool(self.static_nm.any())
 
     def slope(self, qd) -> np.ndarray:
         """d tau_f / d qd (N, 6) [Nm s/rad]: friction's only derivative (axis by axis)."""

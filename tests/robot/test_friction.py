@@ -153,3 +153,23 @@ def test_without_stribeck_term_the_torque_is_the_full_law_bit_for_bit():
     stribeck = f.static_nm * np.exp(-(qd / f.stribeck_rad_s) ** 2)
     full = (f.coulomb_nm + stribeck) * np.tanh(qd / f.sign_speed_rad_s) + f.viscous_nms * qd
     assert np.array_equal(f.torque(qd), full)
+
+
+def test_in_place_torque_is_the_law_bit_for_bit():
+    """torque() computes F_c tanh(qd / v_s) + F_v qd in place (no static excess) and with the
+    exp otherwise: the same floats as the law written out, for arrays, rows and a scaled copy."""
+    rng = np.random.default_rng(11)
+    qd = rng.normal(0, 0.8, (216, 6))
+    qd[::7] = 0.0
+    f = Friction(rng.uniform(5, 60, 6), rng.uniform(1, 30, 6), np.zeros(6), np.full(6, 0.05))
+    for x in (qd, qd[5], qd[:, :], qd.T.copy().T):
+        law = f.coulomb_nm * np.tanh(x / f.sign_speed_rad_s) + f.viscous_nms * x
+        assert f.torque(x).tobytes() == np.ascontiguousarray(law).tobytes()
+    assert f.torque(qd).tobytes() == f.torque(qd).tobytes() and qd[3].tobytes() == qd[3].copy().tobytes()
+    static = Friction(f.coulomb_nm, f.viscous_nms, rng.uniform(1, 9, 6), f.stribeck_rad_s)
+    law = (static.coulomb_nm + static.static_nm * np.exp(-(qd / static.stribeck_rad_s) ** 2)) \
+        * np.tanh(qd / static.sign_speed_rad_s) + static.viscous_nms * qd
+    assert static.torque(qd).tobytes() == law.tobytes()
+    s = f.scaled(1.2, 0.8)
+    law = s.coulomb_nm * np.tanh(qd / s.sign_speed_rad_s) + s.viscous_nms * qd
+    assert s.torque(qd).tobytes() == law.tobytes()
