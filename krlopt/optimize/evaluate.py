@@ -11,6 +11,7 @@ import numpy as np
 
 from ..motion.base import SampledMotion
 from ..motion.energy import all_energies, energy, move_energies
+from ..robot.friction import Friction
 from .limits import MotionEvaluation
 
 DEG = np.pi / 180.0
@@ -62,14 +63,36 @@ def run_and_evaluate_shared(dyn, model, start_deg, segments, memo: dict, tool=No
     arm, axes = _rigid_arm(dyn, memo)
     key = (id(motion), id(fast)) + axes
     hit = rigid.get(key)
-    qd = motion.qd * DEG
+    qd, signs = _speeds(motion, memo)
     if hit is None or hit[0] is not motion:
         tau = np.asarray(arm.torques(motion.q * DEG, qd, motion.qdd * DEG), dtype=float)
         if len(rigid) >= 32:
             rigid.pop(next(iter(rigid)))
         hit = rigid[key] = (motion, tau)  # the motion kept alive: its id stays unique
-    tau = hit[1] if dyn.friction is None else hit[1] + dyn.friction.torque(qd)
+    fric = dyn.friction
+    if fric is None:
+        tau = hit[1]
+    elif isinstance(fric, Friction):
+        sign = signs.get(fric.sign_speed_rad_s)
+        if sign is None:
+            sign = signs[fric.sign_speed_rad_s] = fric.sign_of(qd)
+        tau = hit[1] + fric.torque(qd, sign)
+    else:
+        tau = hit[1] + fric.torque(qd)
     return MotionEvaluation(motion=motion, tau=tau, power=tau * qd, tool=tool, dyn=dyn)
+
+
+def _speeds(motion, memo: dict):
+    """The motion's axis speeds [rad/s] and its smoothed signs by friction sign speed (what
+    frictions on one motion share, :meth:`Friction.sign_of`), once per motion and move
+    (``memo["speeds"]``, its last 32 motions kept alive: their ids stay unique)."""
+    speeds = memo.setdefault("speeds", {})
+    hit = speeds.get(id(motion))
+    if hit is None or hit[0] is not motion:
+        if len(speeds) >= 32:
+            speeds.pop(next(iter(speeds)))
+        hit = speeds[id(motion)] = (motion, motion.qd * DEG, {})
+    return hit[1], hit[2]
 
 
 def _rigid_arm(dyn, memo: dict):

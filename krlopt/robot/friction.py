@@ -36,16 +36,26 @@ class Friction:
     sign_speed_rad_s: float = DEFAULT_SIGN_SPEED
     source: str = ""
 
-    def torque(self, qd) -> np.ndarray:
-        """Friction torques (N, 6) [Nm] at axis speeds qd (N, 6) [rad/s] (real or complex)."""
+    def torque(self, qd, sign=None) -> np.ndarray:
+        """Friction torques (N, 6) [Nm] at axis speeds qd (N, 6) [rad/s] (real or complex);
+        ``sign``: :meth:`sign_of` ``qd`` when the caller has it (frictions with the same
+        ``sign_speed_rad_s`` on one motion share it), left unchanged."""
         qd = np.asarray(qd)
-        s = np.tanh(qd / self.sign_speed_rad_s)
+        fresh = sign is None
+        s = self.sign_of(qd) if fresh else sign
         if qd.dtype == np.float64 and not self._static:  # F_s exp(..) = 0 exactly: not computed
-            s *= self.coulomb_nm  # in place: the same products and sum as F_c s + F_v qd
+            if fresh:
+                s *= self.coulomb_nm  # in place: the same products and sum as F_c s + F_v qd
+            else:
+                s = self.coulomb_nm * s
             s += self.viscous_nms * qd
             return s
         return (self.coulomb_nm + self.static_nm * np.exp(-(qd / self.stribeck_rad_s) ** 2)) * s \
             + self.viscous_nms * qd
+
+    def sign_of(self, qd) -> np.ndarray:
+        """The smoothed sign(qd), tanh(qd / v_s), of :meth:`torque`."""
+        return np.tanh(np.asarray(qd) / self.sign_speed_rad_s)
 
     @cached_property
     def _static(self) -> bool:

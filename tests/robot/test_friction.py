@@ -173,3 +173,17 @@ def test_in_place_torque_is_the_law_bit_for_bit():
     s = f.scaled(1.2, 0.8)
     law = s.coulomb_nm * np.tanh(qd / s.sign_speed_rad_s) + s.viscous_nms * qd
     assert s.torque(qd).tobytes() == law.tobytes()
+
+
+def test_a_shared_sign_gives_the_same_torques_and_stays_unchanged():
+    """Frictions on one motion share tanh(qd / v_s) (run_and_evaluate_shared): torque(qd, sign)
+    is torque(qd) bit for bit, with and without a static excess, and leaves ``sign`` as it was."""
+    rng = np.random.default_rng(12)
+    qd = rng.normal(0, 0.8, (100, 6))
+    base = Friction(rng.uniform(5, 60, 6), rng.uniform(1, 30, 6), np.zeros(6), np.full(6, 0.05))
+    sign = base.sign_of(qd)
+    kept = sign.copy()
+    for f in (base, base.scaled(1.25, 1.25), base.scaled(0.75, 0.75),
+              Friction(base.coulomb_nm, base.viscous_nms, np.full(6, 3.0), base.stribeck_rad_s)):
+        assert f.torque(qd, sign).tobytes() == f.torque(qd).tobytes()
+        assert sign.tobytes() == kept.tobytes()
