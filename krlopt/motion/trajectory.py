@@ -13,6 +13,7 @@ rest-to-rest move, i.e. the original PTP path.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -38,11 +39,11 @@ _COEFFS = np.linalg.solve(_CONDITIONS, np.eye(7)[:, [0, 3, 4]])
 
 def sample_times(duration: float, step: float = DEFAULT_STEP_S) -> np.ndarray:
     """Sample instants (N,) [s]: 0, step, 2 step, ... and t_e itself as the last one."""
-    if not (np.isfinite(duration) and duration > 0):
+    if not (math.isfinite(duration) and duration > 0):  # math: a scalar's checks without numpy's calls
         raise ValueError(f"move duration must be positive, got {duration!r}")
-    if not (np.isfinite(step) and 0 < step <= duration):
+    if not (math.isfinite(step) and 0 < step <= duration):
         raise ValueError(f"sample step must be in (0, duration], got {step!r}")
-    n = int(np.floor(duration / step + 1e-9))
+    n = math.floor(duration / step + 1e-9)
     last = step * float(n)  # what step * np.arange(n + 1) ends with
     extra = duration - last > 1e-9 * step
     t = np.arange(n + 1 + extra, dtype=float)

@@ -76,7 +76,8 @@ def run_and_evaluate_shared(dyn, model, start_deg, segments, memo: dict, tool=No
         sign = signs.get(fric.sign_speed_rad_s)
         if sign is None:
             sign = signs[fric.sign_speed_rad_s] = fric.sign_of(qd)
-        tau = hit[1] + fric.torque(qd, sign)
+        tau = fric.torque(qd, sign)  # a fresh array: the rigid torques added in place (a + b == b + a)
+        tau += hit[1]
     else:
         tau = hit[1] + fric.torque(qd)
     return MotionEvaluation(motion=motion, tau=tau, power=tau * qd, tool=tool, dyn=dyn)
