@@ -72,6 +72,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
+from itertools import accumulate
 
 import numpy as np
 import pinocchio as pin
@@ -330,9 +331,10 @@ def _path_pieces(pr) -> np.ndarray:
     start times, jerk, position, speed, acceleration (the same values, fewer temporaries)."""
     b = pr.brake
     bdur = b.duration
-    out = np.array([[0.0, b.t[0], bdur, *pr.t[:-1]], [*b.j, *pr.j], [*b.p, *pr.p[:7]],
-                    [*b.v, *pr.v[:7]], [*b.a, *pr.a[:7]]])
-    out[0, 3:] = bdur + np.cumsum(out[0, 3:])
+    # the phases' starts: bdur + np.cumsum(t[:-1]), the cumulative sum in plain floats (the same
+    # sequential additions, without numpy's calls on six numbers)
+    out = np.array([[0.0, b.t[0], bdur, *(bdur + c for c in accumulate(pr.t[:-1]))], [*b.j, *pr.j],
+                    [*b.p, *pr.p[:7]], [*b.v, *pr.v[:7]], [*b.a, *pr.a[:7]]])
     if bdur == 0.0:  # no brake: the two brake pieces are empty at 0 and hold the first state
         out[2:, :2] = out[2:, 2:3]
         out[1, :2] = 0.0
