@@ -11,6 +11,7 @@ import numpy as np
 
 from ..motion.base import SampledMotion
 from ..motion.energy import all_energies, energy, move_energies
+from ..robot.friction import Friction
 from .limits import MotionEvaluation
 
 DEG = np.pi / 180.0
@@ -59,15 +60,50 @@ def run_and_evaluate_shared(dyn, model, start_deg, segments, memo: dict, tool=No
     if fast is None:
         return evaluate(dyn, motion, tool)
     rigid = memo.setdefault("rigid", {})
-    desc = dyn.desc
-    key = (id(motion), id(fast), desc.sign.tobytes(), np.asarray(desc.offset_deg, float).tobytes())
+    arm, axes = _rigid_arm(dyn, memo)
+    key = (id(motion), id(fast)) + axes
     hit = rigid.get(key)
-    qd = motion.qd * DEG
+    qd, signs = _speeds(motion, memo)
     if hit is None or hit[0] is not motion:
-        arm = dyn if dyn.friction is None else dyn.with_friction(None)
         tau = np.asarray(arm.torques(motion.q * DEG, qd, motion.qdd * DEG), dtype=float)
         if len(rigid) >= 32:
             rigid.pop(next(iter(rigid)))
         hit = rigid[key] = (motion, tau)  # the motion kept alive: its id stays unique
-    tau = hit[1] if dyn.friction is None else hit[1] + dyn.friction.torque(qd)
+    fric = dyn.friction
+    if fric is None:
+        tau = hit[1]
+    elif isinstance(fric, Friction):
+        sign = signs.get(fric.sign_speed_rad_s)
+        if sign is None:
+            sign = signs[fric.sign_speed_rad_s] = fric.sign_of(qd)
+        tau = fric.torque(qd, sign)  # a fresh array: the rigid torques added in place (a + b == b + a)
+        tau += hit[1]
+    else:
+        tau = hit[1] + fric.torque(qd)
     return MotionEvaluation(motion=motion, tau=tau, power=tau * qd, tool=tool, dyn=dyn)
+
+
+def _speeds(motion, memo: dict):
+    """The motion's axis speeds [rad/s] and its smoothed signs by friction sign speed (what
+    frictions on one motion share, :meth:`Friction.sign_of`), once per motion and move
+    (``memo["speeds"]``, its last 32 motions kept alive: their ids stay unique)."""
+    speeds = memo.setdefault("speeds", {})
+    hit = speeds.get(id(motion))
+    if hit is None or hit[0] is not motion:
+        if len(speeds) >= 32:
+            speeds.pop(next(iter(speeds)))
+        hit = speeds[id(motion)] = (motion, motion.qd * DEG, {})
+    return hit[1], hit[2]
+
+
+def _rigid_arm(dyn, memo: dict):
+    """``dyn`` without its friction and the bytes of its axis mapping (sign, offset: what the
+    rigid torques of a motion depend on besides the arm), once per dynamics object and move
+    (``memo["arms"]``, the dynamics kept alive: its id stays unique)."""
+    arms = memo.setdefault("arms", {})
+    hit = arms.get(id(dyn))
+    if hit is None or hit[0] is not dyn:
+        desc = dyn.desc
+        arm = dyn if dyn.friction is None else dyn.with_friction(None)
+        hit = arms[id(dyn)] = (dyn, arm, (desc.sign.tobytes(), np.asarray(desc.offset_deg, float).tobytes()))
+    return hit[1], hit[2]
