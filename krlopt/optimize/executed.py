@@ -246,7 +246,8 @@ def optimize_executed(dyn, motion, start_deg, end_deg, spec: MoveSpec = MoveSpec
     search = ViaSearch(cases, start_deg, end_deg, spec, SearchSettings(**settings), seeds=seeds,
                        written=written, shared=_shared)
     if original is not None and 0 not in search.shared.fine:
-        _check_original(original, search.start, search.end, search.settings.step)
+        _check_original(original, search.start, search.end, search.settings.step,
+                        _end_tolerance_deg(cases[0]))
         search.shared.fine[0] = original
     return search.solve()
 
@@ -814,12 +815,23 @@ def _penalised(em):
     return e if m.min() >= 0 else np.inf
 
 
-def _check_original(original, start, end, step) -> None:
+def _end_tolerance_deg(case) -> float:
+    """How close a run of ``case`` ends at its target [deg]: behind an IIR setpoint filter (a
+    calibrated lag) the axes settle to it and the run ends within the model's standstill
+    tolerance; every other run ends on it."""
+    from ..motion.controller import ControllerMotion, motion_parameters
+
+    if not isinstance(case.motion, ControllerMotion):
+        return 0.0
+    return motion_parameters(case.dyn.desc).standstill_tolerance_deg
+
+
+def _check_original(original, start, end, step, end_tolerance_deg: float = 0.0) -> None:
     """An ``original`` handed in must be the original program on the fine grid (else the
-    optimiser would compare against another move)."""
+    optimiser would compare against another move), ending within ``end_tolerance_deg``."""
     m = original.motion
     if abs(m.step_s - step) > 0.05 * step or not (np.allclose(m.q[0], start, atol=1e-9)
-                                           and np.allclose(m.q[-1], end, atol=1e-6)):
+                                           and np.allclose(m.q[-1], end, atol=1e-6 + end_tolerance_deg)):
         raise ValueError("the original evaluation handed to the optimiser is not the move start -> end "
                          f"on the {step * 1e3:g} ms grid")
 

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..motion.base import PolynomialMotion
+from ..robot.overlay import duration_residual_s
 from .evaluate import motion_energy, run_and_evaluate
 from .executed import DEFAULT_TOLERANCE, MoveSpec
 from .move import optimize_move
@@ -58,10 +59,12 @@ def tradeoff(dyn, motion, start_deg, end_deg, slacks, spec: MoveSpec | None = No
     original = run_and_evaluate(dyn, motion, start_deg, spec.original(end_deg), tool=tool, step=step)
     e_original = motion_energy(original, energy_model)
     executed = not isinstance(motion, PolynomialMotion)
+    margin = duration_residual_s(dyn.desc) if executed else 0.0  # a calibration's, as optimize takes it
 
     def search(model, extra, seeds):
         return optimize_move(dyn, model, start_deg, end_deg, spec, step=step, energy_model=energy_model,
-                             time_tolerance=time_tolerance, slack_s=extra, slow_via=slow_via, tool=tool,
+                             time_tolerance=time_tolerance, slack_s=extra, time_margin_s=margin,
+                             slow_via=slow_via, tool=tool,
                              max_deviation_mm=max_deviation_mm, deviation=False, seeds=seeds,
                              original=original if executed else None)
 

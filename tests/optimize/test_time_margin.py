@@ -45,3 +45,24 @@ def test_optimize_with_a_calibration_keeps_its_forecast_inside_the_budget_less_t
     assert move["status"] == "optimized"
     assert move["time_change_s"] <= 0.02 * move["duration_before_s"] - margin + 1e-3  # report rounding
     assert any(n.startswith(f"time budget less {margin:.4f} s") for n in move["notes"])
+
+
+def test_the_review_tradeoff_takes_the_margin_too():
+    """The review page's energy/time curve is searched as optimize searches: with a calibration,
+    its 2 % point stays the margin inside the budget (the duration re-measured on the original).
+    It also runs at all: `krlopt review --robot OVERLAY` raised "the original evaluation handed to
+    the optimiser is not the move start -> end", since behind the calibrated lag filter a run
+    ends within the standstill tolerance (0.01 deg), not on the target."""
+    from krlopt.motion.controller import ControllerMotion
+    from krlopt.optimize.executed import MoveSpec
+    from krlopt.optimize.tradeoff import tradeoff
+    from krlopt.robot.dynamics import build_dynamics
+    from tests.thesis import END, START
+
+    desc = load_robot(OVERLAY)
+    dyn, model = build_dynamics(desc), ControllerMotion.from_description(desc)
+    margin = duration_residual_s(desc)
+    d0 = model.run(dyn, START, MoveSpec().original(END)).duration_s
+    (point,) = tradeoff(dyn, model, START, END, [0.0])
+    assert point.status == "optimized"
+    assert point.duration_s <= time_budget(d0, 0.02, 0.0, margin) + 1e-6
