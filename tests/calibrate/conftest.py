@@ -65,6 +65,24 @@ def calibrated_on(robot, folder, name):
     return folder / "robot.toml", json.loads(result.output)
 
 
+def synthetic_robot_fixtures(name, **constants):
+    """The module fixtures ``{name}_robot`` (a tools.synthetic_robot.SyntheticRobot with these
+    RobotConstants) and ``{name}_overlay`` (:func:`calibrated_on` it): bind both in the test
+    module, ``a_robot, a_overlay = synthetic_robot_fixtures("a", share_main=...)``."""
+
+    def make_robot():
+        from tools.synthetic_robot import RobotConstants, SyntheticRobot
+
+        return SyntheticRobot(constants=RobotConstants(**constants))
+
+    def make_overlay(request, tmp_path_factory):
+        robot = request.getfixturevalue(f"{name}_robot")
+        return calibrated_on(robot, tmp_path_factory.mktemp(f"calib_{name}"), name)
+
+    return (pytest.fixture(scope="module", name=f"{name}_robot")(make_robot),
+            pytest.fixture(scope="module", name=f"{name}_overlay")(make_overlay))
+
+
 @pytest.fixture(scope="session")
 def quick_overlay(recording_csv, tmp_path_factory):
     """The overlay fitted with the moving average + lag filter only (the choice

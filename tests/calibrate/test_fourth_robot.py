@@ -10,31 +10,17 @@ from __future__ import annotations
 
 import pytest
 
-from .conftest import POSES, calibrated_on
+from .conftest import POSES, synthetic_robot_fixtures
 from .test_predictions import errors, predictions_over_the_variants, via_programs
 
-
-def fourth_constants():
-    from tools.synthetic_robot import RobotConstants
-
-    return RobotConstants(
-        share_main=0.60, share_wrist=0.52, cap_deg_s2=(280.0, 230.0, 320.0, 300.0, 280.0, 470.0),
-        rotor_kgm2=(3.5, 4.5, 2.0, 0.3, 0.25, 0.1), jerk_scale=0.9, blend_not_before=0.42,
-        filter_ma_s=0.09, filter_lag_s=0.035, coulomb_nm=(140.0, 200.0, 110.0, 36.0, 22.0, 12.0),
-        viscous_nms=(80.0, 95.0, 55.0, 12.0, 7.0, 4.0), static_nm=(35.0, 45.0, 30.0, 9.0, 7.0, 3.0),
-        angle_noise_deg=0.002, torque_noise_nm=1.6, seed=44)
-
-
-@pytest.fixture(scope="module")
-def fourth_robot():
-    from tools.synthetic_robot import SyntheticRobot
-
-    return SyntheticRobot(constants=fourth_constants())
-
-
-@pytest.fixture(scope="module")
-def fourth_overlay(fourth_robot, tmp_path_factory):
-    return calibrated_on(fourth_robot, tmp_path_factory.mktemp("calib_fourth"), "fourth")
+fourth_robot, fourth_overlay = synthetic_robot_fixtures(
+    "fourth",
+    share_main=0.60, share_wrist=0.52, cap_deg_s2=(280.0, 230.0, 320.0, 300.0, 280.0, 470.0),
+    rotor_kgm2=(3.5, 4.5, 2.0, 0.3, 0.25, 0.1), jerk_scale=0.9, blend_not_before=0.42,
+    filter_ma_s=0.09, filter_lag_s=0.035, coulomb_nm=(140.0, 200.0, 110.0, 36.0, 22.0, 12.0),
+    viscous_nms=(80.0, 95.0, 55.0, 12.0, 7.0, 4.0), static_nm=(35.0, 45.0, 30.0, 9.0, 7.0, 3.0),
+    angle_noise_deg=0.002, torque_noise_nm=1.6, seed=44
+)
 
 
 def test_the_variant_set_spans_the_fourth_robot_on_all_eight(fourth_robot, fourth_overlay):

@@ -7,31 +7,17 @@ from __future__ import annotations
 
 import pytest
 
-from .conftest import POSES, calibrated_on
+from .conftest import POSES, synthetic_robot_fixtures
 from .test_predictions import errors, predictions_over_the_variants, via_programs
 
-
-def second_constants():
-    from tools.synthetic_robot import RobotConstants
-
-    return RobotConstants(
-        share_main=0.47, share_wrist=0.45, cap_deg_s2=(220.0, 180.0, 260.0, 270.0, 340.0, 430.0),
-        rotor_kgm2=(3.0, 5.0, 2.0, 0.25, 0.4, 0.1), jerk_scale=1.3, blend_not_before=0.45,
-        filter_ma_s=0.08, filter_lag_s=0.045, coulomb_nm=(120.0, 210.0, 100.0, 28.0, 30.0, 10.0),
-        viscous_nms=(90.0, 80.0, 70.0, 9.0, 10.0, 3.0), static_nm=(30.0, 60.0, 25.0, 8.0, 10.0, 3.0),
-        angle_noise_deg=0.003, torque_noise_nm=2.0, seed=5)
-
-
-@pytest.fixture(scope="module")
-def second_robot():
-    from tools.synthetic_robot import SyntheticRobot
-
-    return SyntheticRobot(constants=second_constants())
-
-
-@pytest.fixture(scope="module")
-def second_overlay(second_robot, tmp_path_factory):
-    return calibrated_on(second_robot, tmp_path_factory.mktemp("calib_second"), "second")
+second_robot, second_overlay = synthetic_robot_fixtures(
+    "second",
+    share_main=0.47, share_wrist=0.45, cap_deg_s2=(220.0, 180.0, 260.0, 270.0, 340.0, 430.0),
+    rotor_kgm2=(3.0, 5.0, 2.0, 0.25, 0.4, 0.1), jerk_scale=1.3, blend_not_before=0.45,
+    filter_ma_s=0.08, filter_lag_s=0.045, coulomb_nm=(120.0, 210.0, 100.0, 28.0, 30.0, 10.0),
+    viscous_nms=(90.0, 80.0, 70.0, 9.0, 10.0, 3.0), static_nm=(30.0, 60.0, 25.0, 8.0, 10.0, 3.0),
+    angle_noise_deg=0.003, torque_noise_nm=2.0, seed=5
+)
 
 
 def test_the_second_robot_is_found_where_its_recording_shows_it(second_robot, second_overlay):

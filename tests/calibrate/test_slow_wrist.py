@@ -10,29 +10,15 @@ from __future__ import annotations
 
 import pytest
 
-from .conftest import calibrated_on
+from .conftest import synthetic_robot_fixtures
 from .test_predictions import errors, via_programs
 
-
-def slow_wrist_constants():
-    from tools.synthetic_robot import RobotConstants
-
-    return RobotConstants(
-        share_main=0.52, share_wrist=0.5, cap_deg_s2=(260.0, 220.0, 300.0, 150.0, 130.0, 220.0),
-        rotor_kgm2=(4.0, 4.0, 2.5, 0.35, 0.3, 0.12), jerk_scale=1.0, blend_not_before=0.4,
-        filter_ma_s=0.11, filter_lag_s=0.03, seed=51)
-
-
-@pytest.fixture(scope="module")
-def slow_robot():
-    from tools.synthetic_robot import SyntheticRobot
-
-    return SyntheticRobot(constants=slow_wrist_constants())
-
-
-@pytest.fixture(scope="module")
-def slow_overlay(slow_robot, tmp_path_factory):
-    return calibrated_on(slow_robot, tmp_path_factory.mktemp("calib_slow"), "slow")
+slow_robot, slow_overlay = synthetic_robot_fixtures(
+    "slow",
+    share_main=0.52, share_wrist=0.5, cap_deg_s2=(260.0, 220.0, 300.0, 150.0, 130.0, 220.0),
+    rotor_kgm2=(4.0, 4.0, 2.5, 0.35, 0.3, 0.12), jerk_scale=1.0, blend_not_before=0.4,
+    filter_ma_s=0.11, filter_lag_s=0.03, seed=51
+)
 
 
 def test_the_slow_wrist_is_found(slow_robot, slow_overlay):

@@ -12,31 +12,17 @@ import re
 
 import pytest
 
-from .conftest import POSES, calibrated_on
+from .conftest import POSES, synthetic_robot_fixtures
 from .test_predictions import errors, predictions_over_the_variants, via_programs
 
-
-def third_constants():
-    from tools.synthetic_robot import RobotConstants
-
-    return RobotConstants(
-        share_main=0.50, share_wrist=0.55, cap_deg_s2=(240.0, 200.0, 280.0, 250.0, 240.0, 370.0),
-        rotor_kgm2=(5.0, 3.0, 3.0, 0.3, 0.35, 0.08), jerk_scale=1.1, blend_not_before=0.40,
-        filter_ma_s=0.10, filter_lag_s=0.04, coulomb_nm=(170.0, 160.0, 140.0, 40.0, 20.0, 15.0),
-        viscous_nms=(60.0, 120.0, 50.0, 14.0, 6.0, 5.0), static_nm=(40.0, 50.0, 30.0, 12.0, 6.0, 5.0),
-        angle_noise_deg=0.0025, torque_noise_nm=1.8, seed=31)
-
-
-@pytest.fixture(scope="module")
-def third_robot():
-    from tools.synthetic_robot import SyntheticRobot
-
-    return SyntheticRobot(constants=third_constants())
-
-
-@pytest.fixture(scope="module")
-def third_overlay(third_robot, tmp_path_factory):
-    return calibrated_on(third_robot, tmp_path_factory.mktemp("calib_third"), "third")
+third_robot, third_overlay = synthetic_robot_fixtures(
+    "third",
+    share_main=0.50, share_wrist=0.55, cap_deg_s2=(240.0, 200.0, 280.0, 250.0, 240.0, 370.0),
+    rotor_kgm2=(5.0, 3.0, 3.0, 0.3, 0.35, 0.08), jerk_scale=1.1, blend_not_before=0.40,
+    filter_ma_s=0.10, filter_lag_s=0.04, coulomb_nm=(170.0, 160.0, 140.0, 40.0, 20.0, 15.0),
+    viscous_nms=(60.0, 120.0, 50.0, 14.0, 6.0, 5.0), static_nm=(40.0, 50.0, 30.0, 12.0, 6.0, 5.0),
+    angle_noise_deg=0.0025, torque_noise_nm=1.8, seed=31
+)
 
 
 def test_the_third_robot_is_found_where_its_recording_shows_it(third_robot, third_overlay):
