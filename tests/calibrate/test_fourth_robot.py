@@ -11,7 +11,7 @@ from __future__ import annotations
 import pytest
 
 from .conftest import POSES, synthetic_robot_fixtures
-from .test_predictions import errors, predictions_over_the_variants, via_programs
+from .test_predictions import assert_every_program_holds, errors, predictions_over_the_variants, via_programs
 
 fourth_robot, fourth_overlay = synthetic_robot_fixtures(
     "fourth",
@@ -48,6 +48,4 @@ def test_the_variant_set_spans_the_fourth_robot_on_all_eight(fourth_robot, fourt
     "robot 1 (0.28 in log at least here, 0.21 at most there)"))
 def test_eight_unseen_via_programs_hold_on_the_fourth_robot(fourth_robot, fourth_overlay):
     rows = errors(fourth_robot, fourth_overlay[0], via_programs())
-    bad = [r for r in rows if abs(r[1]) > r[2] or abs(r[3]) > 0.05]
-    assert not bad, "\n".join(f"{n}: dt {dt:+.3f} s (allowed {a:.3f}), dE {100 * de:+.1f} %"
-                              for n, dt, a, de in rows)
+    assert_every_program_holds(rows)

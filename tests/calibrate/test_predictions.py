@@ -45,6 +45,13 @@ def predicted(overlay, start, via, end):
     return sim.duration_s, sim.energies["dc-bus"]
 
 
+def assert_every_program_holds(rows):
+    """The done-when on :func:`errors`' rows: each duration within its allowance, energy within 5 %."""
+    bad = [r for r in rows if abs(r[1]) > r[2] or abs(r[3]) > 0.05]
+    assert not bad, "\n".join(f"{n}: dt {dt:+.3f} s (allowed {a:.3f}), dE {100 * de:+.1f} %"
+                              for n, dt, a, de in rows)
+
+
 def errors(robot, overlay, programs):
     from tools.synthetic_robot import Move
 
@@ -123,9 +130,7 @@ def test_eight_unseen_via_programs_hold_on_the_robot(robot, full_overlay):
     xfail): START->HOME +0.035 s, HOME->START -9.6 %, P1->START +0.030 s, WRIST->HOME +0.031 s."""
     overlay, _ = full_overlay
     rows = errors(robot, overlay, via_programs())
-    bad = [r for r in rows if abs(r[1]) > r[2] or abs(r[3]) > 0.05]
-    assert not bad, "\n".join(f"{n}: dt {dt:+.3f} s (allowed {a:.3f}), dE {100 * de:+.1f} %"
-                              for n, dt, a, de in rows)
+    assert_every_program_holds(rows)
 
 
 def predictions_over_the_variants(overlay, start, via, end):

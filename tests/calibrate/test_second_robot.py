@@ -8,7 +8,7 @@ from __future__ import annotations
 import pytest
 
 from .conftest import POSES, synthetic_robot_fixtures
-from .test_predictions import errors, predictions_over_the_variants, via_programs
+from .test_predictions import assert_every_program_holds, errors, predictions_over_the_variants, via_programs
 
 second_robot, second_overlay = synthetic_robot_fixtures(
     "second",
@@ -49,9 +49,7 @@ def test_eight_unseen_via_programs_hold_on_the_second_robot(second_robot, second
 
     overlay, _ = second_overlay
     rows = errors(second_robot, overlay, via_programs())
-    bad = [r for r in rows if abs(r[1]) > r[2] or abs(r[3]) > 0.05]
-    assert not bad, "\n".join(f"{n}: dt {dt:+.3f} s (allowed {a:.3f}), dE {100 * de:+.1f} %"
-                              for n, dt, a, de in rows)
+    assert_every_program_holds(rows)
     for (name, _, allowed, _), (a, b, via) in zip(rows, via_programs(), strict=True):
         t_robot, e_robot = second_robot.program(POSES[a], [Move(via, blend=("cdis", 500.0)), Move(POSES[b])])
         times, energies = zip(*predictions_over_the_variants(overlay, POSES[a], via, POSES[b]).values(),

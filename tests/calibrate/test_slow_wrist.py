@@ -11,7 +11,7 @@ from __future__ import annotations
 import pytest
 
 from .conftest import synthetic_robot_fixtures
-from .test_predictions import errors, via_programs
+from .test_predictions import assert_every_program_holds, errors, via_programs
 
 slow_robot, slow_overlay = synthetic_robot_fixtures(
     "slow",
@@ -51,6 +51,4 @@ def test_the_programs_the_recording_determines_hold_on_the_slow_wrist(slow_robot
     "0.4675 (the median of the base's prior above the bound), the robot's 0.52"))
 def test_eight_unseen_via_programs_hold_on_the_slow_wrist(slow_robot, slow_overlay):
     rows = errors(slow_robot, slow_overlay[0], via_programs())
-    bad = [r for r in rows if abs(r[1]) > r[2] or abs(r[3]) > 0.05]
-    assert not bad, "\n".join(f"{n}: dt {dt:+.3f} s (allowed {a:.3f}), dE {100 * de:+.1f} %"
-                              for n, dt, a, de in rows)
+    assert_every_program_holds(rows)

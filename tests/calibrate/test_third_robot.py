@@ -13,7 +13,7 @@ import re
 import pytest
 
 from .conftest import POSES, synthetic_robot_fixtures
-from .test_predictions import errors, predictions_over_the_variants, via_programs
+from .test_predictions import assert_every_program_holds, errors, predictions_over_the_variants, via_programs
 
 third_robot, third_overlay = synthetic_robot_fixtures(
     "third",
@@ -99,6 +99,4 @@ def test_eight_unseen_via_programs_hold_on_the_third_robot(third_robot, third_ov
     strict xfail): START->HOME +0.059 s, HOME->START -16 %, P1->HOME +0.050 s, P1->START +0.051 s,
     WRIST->HOME +0.044 s."""
     rows = errors(third_robot, third_overlay[0], via_programs())
-    bad = [r for r in rows if abs(r[1]) > r[2] or abs(r[3]) > 0.05]
-    assert not bad, "\n".join(f"{n}: dt {dt:+.3f} s (allowed {a:.3f}), dE {100 * de:+.1f} %"
-                              for n, dt, a, de in rows)
+    assert_every_program_holds(rows)
