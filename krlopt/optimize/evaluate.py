@@ -62,13 +62,9 @@ def run_and_evaluate_shared(dyn, model, start_deg, segments, memo: dict, tool=No
     rigid = memo.setdefault("rigid", {})
     arm, axes = _rigid_arm(dyn, memo)
     key = (id(motion), id(fast)) + axes
-    hit = rigid.get(key)
     qd, signs = _speeds(motion, memo)
-    if hit is None or hit[0] is not motion:
-        tau = np.asarray(arm.torques(motion.q * DEG, qd, motion.qdd * DEG), dtype=float)
-        if len(rigid) >= 32:
-            rigid.pop(next(iter(rigid)))
-        hit = rigid[key] = (motion, tau)  # the motion kept alive: its id stays unique
+    hit = _kept(rigid, key, motion, lambda: (np.asarray(arm.torques(motion.q * DEG, qd, motion.qdd * DEG),
+                                                        dtype=float),))
     fric = dyn.friction
     if fric is None:
         tau = hit[1]
@@ -87,12 +83,7 @@ def _speeds(motion, memo: dict):
     """The motion's axis speeds [rad/s] and its smoothed signs by friction sign speed (what
     frictions on one motion share, :meth:`Friction.sign_of`), once per motion and move
     (``memo["speeds"]``, its last 32 motions kept alive: their ids stay unique)."""
-    speeds = memo.setdefault("speeds", {})
-    hit = speeds.get(id(motion))
-    if hit is None or hit[0] is not motion:
-        if len(speeds) >= 32:
-            speeds.pop(next(iter(speeds)))
-        hit = speeds[id(motion)] = (motion, motion.qd * DEG, {})
+    hit = _kept(memo.setdefault("speeds", {}), id(motion), motion, lambda: (motion.qd * DEG, {}))
     return hit[1], hit[2]
 
 
@@ -100,10 +91,20 @@ def _rigid_arm(dyn, memo: dict):
     """``dyn`` without its friction and the bytes of its axis mapping (sign, offset: what the
     rigid torques of a motion depend on besides the arm), once per dynamics object and move
     (``memo["arms"]``, the dynamics kept alive: its id stays unique)."""
-    arms = memo.setdefault("arms", {})
-    hit = arms.get(id(dyn))
-    if hit is None or hit[0] is not dyn:
-        desc = dyn.desc
-        arm = dyn if dyn.friction is None else dyn.with_friction(None)
-        hit = arms[id(dyn)] = (dyn, arm, (desc.sign.tobytes(), np.asarray(desc.offset_deg, float).tobytes()))
+    desc = dyn.desc
+    hit = _kept(memo.setdefault("arms", {}), id(dyn), dyn,
+                lambda: (dyn if dyn.friction is None else dyn.with_friction(None),
+                         (desc.sign.tobytes(), np.asarray(desc.offset_deg, float).tobytes())))
     return hit[1], hit[2]
+
+
+def _kept(store: dict, key, owner, make, limit: int = 32) -> tuple:
+    """``store[key]``: (``owner``, *``make()``), made once while ``owner`` is the object it was
+    made for. ``owner`` is kept alive in the entry, so an id in ``key`` stays unique; the oldest
+    entry goes when ``limit`` are held."""
+    hit = store.get(key)
+    if hit is None or hit[0] is not owner:
+        if len(store) >= limit:
+            store.pop(next(iter(store)))
+        hit = store[key] = (owner, *make())
+    return hit
