@@ -208,15 +208,16 @@ def blended_without_motion_info(measurement: Measurement, run, written, next_mot
     goes on in the move's direction). That error would differ between the original and the
     rewritten move, which approach the end from different directions, and a via point's time
     budget is a few hundredths of a second: splitting by pose is not sound, so check does not."""
-    from ..motion.timing import TO_NEXT_MOTION, _blend, duration_kind
+    from ..motion.timing import TO_NEXT_MOTION, blend_text, duration_kind
 
     if duration_kind(run) != TO_NEXT_MOTION or any(m.info is not None for m in measurement.moves):
         return None
     label = getattr(next_motion, "label", None) or "the next motion"
-    return (f"its end blends ({_blend(written.approx)}) into {label}, and {measurement.path} has no motion "
-            "info (a CSV/RSI log, or KUKA.Trace without _PROG.TXT): the two motions are one recorded move, "
-            "and where the next one starts (the forecast's end of this move) is not in the axis positions; "
-            "record it with KUKA.Trace and its _PROG.TXT: the next motion's START event times it")
+    return (f"its end blends ({blend_text(written.approx)}) into {label}, and {measurement.path} has no "
+            "motion info (a CSV/RSI log, or KUKA.Trace without _PROG.TXT): the two motions are one "
+            "recorded move, and where the next one starts (the forecast's end of this move) is not in the "
+            "axis positions; record it with KUKA.Trace and its _PROG.TXT: the next motion's START event "
+            "times it")
 
 
 def via_moves(orig: Path, out: Path):

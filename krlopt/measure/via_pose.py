@@ -67,9 +67,9 @@ class ViaPoseCheck:
 
 
 def blend_label(approx) -> str:
-    from ..motion.timing import _blend
+    from ..motion.timing import blend_text
 
-    return "exact stop" if approx is None or not approx.blends else _blend(approx)
+    return "exact stop" if approx is None or not approx.blends else blend_text(approx)
 
 
 def earliest_blend_fraction(desc, start_deg, via_deg, approx, tool=None, tool_known: bool = True) -> float:

@@ -50,14 +50,15 @@ def blended_unknown(run) -> bool:
 def duration_note(approx, kind: str, next_label: str | None = None) -> str:
     """How a move's durations are timed, for the reason and the table's notes."""
     if kind == TO_NEXT_MOTION:
-        return f"durations until the next motion starts ({_blend(approx)} into {next_label})"
+        return f"durations until the next motion starts ({blend_text(approx)} into {next_label})"
     if approx is not None and approx.blends:
-        return (f"durations to standstill: the end blends ({_blend(approx)}) but the next motion is not "
+        return (f"durations to standstill: the end blends ({blend_text(approx)}) but the next motion is not "
                 f"known{f' ({next_label})' if next_label else ''}; the via point also keeps the time "
                 "budget timed to the blend's start")
     return "durations to standstill (exact stop)"
 
 
-def _blend(approx) -> str:
+def blend_text(approx) -> str:
+    """How KRL writes an approximation: `C_DIS 500 mm`, `C_PTP 50 %`, `C_VEL 80 %`."""
     unit = {"cdis": " mm", "cptp": " %", "cvel": " %"}.get(approx.mode, "")
     return f"C_{approx.mode[1:].upper()} {approx.value:g}{unit}"
